@@ -9,7 +9,7 @@ import sys
 
 
 def main(argv=None):
-    from fmus.build import build_all
+    from hydroelastic.build import build_all
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--case", default="paper_barge", help="built-in case name or TOML file")
     p.add_argument("--out", default=None, help="build folder (default build/<case>)")

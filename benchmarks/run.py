@@ -29,8 +29,8 @@ in a subprocess of its own (``--one``):
 
 Then peak memory of a default ``wave_run`` per structure (one subprocess each) and
 the wall and CPU time of the 28-point RAO sweep of both structures:
-``orchestrator.runs.rao_sweep`` (the ``hydroelastic rao`` path until this
-benchmark) and ``orchestrator.sweeps.rao_sweep`` with convolution and with state
+``hydroelastic.studies.runs.rao_sweep`` (the ``hydroelastic rao`` path until this
+benchmark) and ``hydroelastic.studies.sweeps.rao_sweep`` with convolution and with state
 space.  The machine (CPU model, cores, load average before/after) goes in the JSON:
 on a shared machine the wall times are upper bounds.
 """
@@ -81,9 +81,9 @@ def _maxrss_mb() -> float:
 def database_with_memory(case, basis: str, memory: float):
     """The shipped database with its IRF recomputed over [0, memory] (same dt) and
     its state-space realisation (cached)."""
-    from fmus.hydro.database import load_database
-    from fmus.hydro.irf import add_irf
-    from fmus.hydro.state_space import ensure_state_space
+    from hydroelastic.hydrodynamics.database import load_database
+    from hydroelastic.hydrodynamics.irf import add_irf
+    from hydroelastic.hydrodynamics.state_space import ensure_state_space
     ds = load_database(case, basis, build=False).copy(deep=True)
     if abs(float(ds["time"].values[-1]) - memory) > 1e-9:
         for v in ("ss_A", "ss_B", "ss_C"):
@@ -98,10 +98,10 @@ def database_with_memory(case, basis: str, memory: float):
 
 
 def fmus_with_memory(case, structure: str, memory: float) -> dict:
-    from fmus.build import build_structure_fmu
-    from fmus.hydro.build import build_hydro_fmu
-    from fmus.case import resolve
-    from orchestrator.runs import basis_of
+    from hydroelastic.build import build_structure_fmu
+    from hydroelastic.build import build_hydro_fmu
+    from hydroelastic.case import resolve
+    from hydroelastic.case import basis_of
     case = resolve(case)
     basis = basis_of(structure)
     ds = database_with_memory(case, basis, memory)
@@ -117,16 +117,16 @@ def fmus_with_memory(case, structure: str, memory: float) -> dict:
 def monolithic(case, structure, ds, omega, h, n_steps, radiation, memory_time):
     """Cores stepped in the co-simulation default's order; returns timings and M_mid."""
     from fmus.hydro.radiation import HydroModel
+    from hydroelastic.hydrodynamics.database import coefficients
     from fmus.hydro.waves import regular_wave
-    from fmus.structure.models import structure_from_case
+    from hydroelastic.structure import structure_from_case
     T = 2 * math.pi / omega
     A_inf = np.asarray(ds["added_mass_inf"].values, float)
     st = structure_from_case(case, structure, added_mass_inf=A_inf)
     wave = regular_wave(case.wave_amplitude, omega, float(case.headings[0]), 0.0, 3 * T)
-    hy = HydroModel(ds, wave, memory_time=memory_time, radiation=radiation)
+    hy = HydroModel(coefficients(ds), wave, memory_time=memory_time, radiation=radiation)
     xs = list(case.x_sections)
-    j = xs.index(case.length / 2) if case.length / 2 in xs else int(np.argmin(
-        np.abs(np.asarray(xs) - case.length / 2)))
+    j = case.midship_section
     F_prev = hy.outputs()["F"]
     st.set_force(F_prev)
     out = st.outputs()
@@ -176,7 +176,7 @@ class _Clock:
 
 
 def cosimulation(p, structure, omega, h, n_steps, radiation, memory_time, profile=False):
-    from orchestrator.coupling import coupled_system
+    from hydroelastic.coupling import coupled_system
     from orchestrator.master import run as run_master
     case = p["case"]
     T = 2 * math.pi / omega
@@ -199,7 +199,7 @@ def cosimulation(p, structure, omega, h, n_steps, radiation, memory_time, profil
         prof.disable()
     step = clock.step_seconds()
     xs = list(case.x_sections)
-    j = int(np.argmin(np.abs(np.asarray(xs) - case.length / 2)))
+    j = case.midship_section
     return dict(seconds_total=wall, step_ms=1e3 * step, steps_per_s=1.0 / step), \
         ds[f"structure.M[{j + 1}]"].values, prof
 
@@ -242,7 +242,7 @@ def _hydro_model_step(st) -> float:
 
 
 def run_one(cfg: dict) -> dict:
-    from fmus.case import resolve
+    from hydroelastic.case import resolve
     case = resolve(CASE)
     structure, radiation, memory = cfg["structure"], cfg["radiation"], float(cfg["memory"])
     n_steps = int(cfg["steps"])
@@ -273,7 +273,7 @@ def run_one(cfg: dict) -> dict:
 
 
 def run_default_memory(structure: str) -> dict:
-    from orchestrator.runs import wave_run
+    from hydroelastic.studies.runs import wave_run
     t0 = time.perf_counter()
     r = wave_run(CASE, structure, LOL)
     return dict(structure=structure, seconds=time.perf_counter() - t0, peak_rss_mb=_maxrss_mb(),
@@ -297,19 +297,19 @@ def rao_sweep_timing(which: str, n_points: int = 28) -> dict:
     c0 = os.times()
     t0 = time.perf_counter()
     if which == "runs.rao_sweep":
-        from orchestrator.runs import rao_sweep
+        from hydroelastic.studies.runs import rao_sweep
         rows = rao_sweep(CASE, ["modal", "fem"], lambdas, processes=2)
     else:
-        from orchestrator import sweeps
+        from hydroelastic.studies import sweeps
         rad = "state-space" if which.endswith("state_space") else "convolution"
         rows = sweeps.rao_sweep(CASE, ["modal", "fem"], lambdas, processes=2, radiation=rad)
     wall = time.perf_counter() - t0
     c1 = os.times()
     cpu = (c1.user - c0.user) + (c1.system - c0.system) + (c1.children_user - c0.children_user) \
         + (c1.children_system - c0.children_system)
-    from fmus.case import resolve
+    from hydroelastic.case import resolve
     case = resolve(CASE)
-    j = int(np.argmin(np.abs(np.asarray(case.x_sections) - case.length / 2)))
+    j = case.midship_section
     worst = max(abs(r["amplitudes"]["M"][j] / r["reference"]["M"][j] - 1) for r in rows)
     per_point = [r.get("seconds") for r in rows if r.get("seconds") is not None]
     return dict(which=which, points=len(rows), wall_s=wall, cpu_s=cpu,

@@ -1,11 +1,16 @@
-"""Build the FMUs of a case with pythonfmu: self-contained, unique module names, cached.
+"""Build an FMU with pythonfmu: self-contained, unique module names, cached.
 
-Each FMU carries in its resources
+This is the builder of the FMU runtime; what goes into an FMU (its
+``config.json`` and ``data.npz``) is decided by the application
+(:mod:`hydroelastic.build`).  Each FMU carries in its resources
 
-- a vendored copy of this package's physics under a name that hashes its
-  source (``hecore_<hash>``), so the FMU runs on any host with Python,
-  numpy and scipy, and two FMUs of different code versions never share a
-  module, while two FMUs of the same code share identical modules harmlessly;
+- a vendored copy of the runtime (this package without this builder:
+  :func:`runtime_files`) under a name that hashes its source
+  (``hecore_<hash>``), so the FMU runs on any host with Python, numpy and
+  scipy, two FMUs of different runtime versions never share a module, while
+  two FMUs of the same runtime share identical modules harmlessly; nothing of
+  the application (case files, Capytaine pre-processing, studies) is in it,
+  so an FMU changes only when its runtime or its data change;
 - a one-class FMU script with a unique module name
   (``<model>_<hash>.py``), since pythonfmu imports it by name;
 - ``config.json`` and ``data.npz``: the case's beam, sections, basis, and
@@ -28,8 +33,6 @@ from pathlib import Path
 
 import numpy as np
 
-from . import case as case_mod
-
 LOG = logging.getLogger(__name__)
 PKG_DIR = Path(__file__).parent
 
@@ -41,24 +44,32 @@ MODELS = {
 }
 
 
+#: files of this package that are not part of the runtime (never vendored)
+NOT_RUNTIME = ("build.py",)
+
+
+def runtime_files() -> list[Path]:
+    """The Python sources vendored into every FMU, relative to this package."""
+    return sorted(p.relative_to(PKG_DIR) for p in PKG_DIR.rglob("*.py")
+                  if str(p.relative_to(PKG_DIR)) not in NOT_RUNTIME
+                  and "__pycache__" not in p.parts)
+
+
 def code_hash() -> str:
-    """Hash of every Python source of the package (and the pythonfmu version)."""
+    """Hash of the runtime's sources (:func:`runtime_files`) and the pythonfmu version."""
     import pythonfmu
     h = hashlib.sha256(pythonfmu.__version__.encode())
-    for p in sorted(PKG_DIR.rglob("*.py")):
-        h.update(str(p.relative_to(PKG_DIR)).encode())
-        h.update(p.read_bytes())
+    for rel in runtime_files():
+        h.update(rel.as_posix().encode())
+        h.update((PKG_DIR / rel).read_bytes())
     return h.hexdigest()[:10]
 
 
 def _vendor(stage: Path, name: str) -> Path:
     dest = stage / name
-    for p in PKG_DIR.rglob("*.py"):
-        rel = p.relative_to(PKG_DIR)
-        if "tests" in rel.parts:
-            continue
+    for rel in runtime_files():
         (dest / rel.parent).mkdir(parents=True, exist_ok=True)
-        shutil.copy2(p, dest / rel)
+        shutil.copy2(PKG_DIR / rel, dest / rel)
     return dest
 
 
@@ -134,88 +145,7 @@ def _forget_modules(stage: Path, core: str, script: str):
             sys.path.remove(p)
 
 
-def _key(*parts) -> str:
+def build_key(*parts) -> str:
+    """A short hash of the JSON of ``parts``: the key an FMU is rebuilt on."""
     blob = json.dumps(parts, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
-
-
-def structure_config(case, kind: str, basis: str, beam=None) -> dict:
-    """The config.json of a structure FMU."""
-    from .structure.basis import basis_from_case
-    from .structure.beam import beam_from_case, beam_to_dict
-    beam = beam or beam_from_case(case)
-    b = basis_from_case(case, basis, beam)
-    if basis == "modal":
-        units = ["m", "rad"] + ["m"] * (b.n_dof - 2)
-        force_units = ["N", "N.m"] + ["N"] * (b.n_dof - 2)
-        x_dof = [float("nan")] * b.n_dof
-    else:
-        units, force_units = ["m"] * b.n_dof, ["N"] * b.n_dof
-        x_dof = b.x_nodes.tolist()
-    return dict(case=case.name, case_key=case.key(), kind=kind, basis=basis,
-                basis_signature=b.signature(), dof_names=b.names, dof_units=units,
-                dof_force_units=force_units, x_dof=x_dof, beam=beam_to_dict(beam),
-                n_elastic_modes=case.n_elastic_modes,
-                n_elastic_modes_output=case.n_elastic_modes,
-                n_elements=case.n_elements, x_sections=list(case.x_sections),
-                damping_ratio=case.damping_ratio)
-
-
-def interface_basis_of(kind: str) -> str:
-    return "stations" if kind == "fem" else "modal"
-
-
-def build_structure_fmu(case, kind: str, out_dir, basis: str | None = None, database=None,
-                        force: bool = False) -> Path:
-    """Build the StructureModal (``kind="modal"``) or StructureFEM FMU of a case.
-
-    ``database`` (an xarray Dataset of the same case and basis) supplies A_inf;
-    without it A_inf = 0 and the hydrostatics come from k_f = rho g b(x).
-    """
-    case = case_mod.resolve(case)
-    basis = basis or interface_basis_of(kind)
-    if kind == "fem" and basis != "stations":
-        raise ValueError(f"the FE structure has a stations interface basis, not {basis!r}")
-    config = structure_config(case, kind, basis)
-    data = {}
-    db_key = None
-    if database is not None:
-        sig = database.attrs.get("basis_signature")
-        if sig != config["basis_signature"]:
-            raise ValueError(
-                f"hydrodynamic database basis {database.attrs.get('basis_kind')!r} "
-                f"(signature {sig}) does not match the {kind} structure's {basis} basis "
-                f"(signature {config['basis_signature']}) of case {case.name!r}")
-        data["added_mass_inf"] = np.asarray(database["added_mass_inf"].values, float)
-        db_key = database.attrs.get("database_key", sig)
-    model = f"structure_{kind}"
-    dest = Path(out_dir) / f"{case.name}_{model}_{basis}.fmu"
-    key = _key(code_hash(), case.key(), model, basis, db_key)
-    return build_fmu(model, config, data, dest, key, force)
-
-
-def build_all(case=None, out_dir=None, structures=("modal", "fem"), with_hydro=True,
-              force=False) -> dict:
-    """Build every FMU of a case into ``out_dir`` (default ``build/<case>``).
-
-    Returns a dict name -> path: ``structure_modal``, ``structure_fem``, and
-    ``hydro_modal`` / ``hydro_stations`` when the hydrodynamic part is built.
-    """
-    case = case_mod.resolve(case)
-    out_dir = Path(out_dir or Path("build") / case.name)
-    built = {}
-    for kind in structures:
-        basis = interface_basis_of(kind)
-        db = None
-        if with_hydro:
-            db = _database(case, basis)
-        built[f"structure_{kind}"] = build_structure_fmu(case, kind, out_dir, basis, db, force)
-        if db is not None:
-            from .hydro.build import build_hydro_fmu
-            built[f"hydro_{basis}"] = build_hydro_fmu(case, basis, out_dir, db, force)
-    return built
-
-
-def _database(case, basis):
-    from .hydro.database import load_database
-    return load_database(case, basis)

@@ -8,14 +8,14 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 @pytest.fixture(scope="session")
 def paper_case():
-    from fmus.case import resolve
+    from hydroelastic.case import resolve
     return resolve("paper_barge")
 
 
 @pytest.fixture(scope="session")
 def structure_fmus(tmp_path_factory, paper_case):
     """The paper_barge structure FMUs (no hydro database: A_inf = 0)."""
-    from fmus.build import build_structure_fmu
+    from hydroelastic.build import build_structure_fmu
     out = tmp_path_factory.mktemp("structure_fmus")
     return dict(
         modal=build_structure_fmu(paper_case, "modal", out, "modal"),
@@ -26,15 +26,15 @@ def structure_fmus(tmp_path_factory, paper_case):
 
 @pytest.fixture(scope="session")
 def shipped_databases(paper_case):
-    from fmus.hydro.database import load_database
+    from hydroelastic.hydrodynamics.database import load_database
     return {b: load_database(paper_case, b, build=False) for b in ("modal", "stations")}
 
 
 @pytest.fixture(scope="session")
 def coupled_fmus(tmp_path_factory, paper_case, shipped_databases):
     """paper_barge structure + Hydro FMUs with the shipped databases baked in."""
-    from fmus.build import build_structure_fmu
-    from fmus.hydro.build import build_hydro_fmu
+    from hydroelastic.build import build_structure_fmu
+    from hydroelastic.build import build_hydro_fmu
     out = tmp_path_factory.mktemp("coupled_fmus")
     db = shipped_databases
     return dict(

@@ -6,7 +6,7 @@ import pytest
 
 
 def _cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], cwd=cwd,
+    return subprocess.run([sys.executable, "-m", "hydroelastic", *args], cwd=cwd,
                           capture_output=True, text=True, timeout=600)
 
 

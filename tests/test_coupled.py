@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from fmus.case import resolve
-from orchestrator.runs import rao_table, wave_run
+from hydroelastic.case import resolve
+from hydroelastic.studies.runs import rao_table, wave_run
 
 CASE = resolve("paper_barge")
 XS = list(CASE.x_sections)
@@ -42,7 +42,7 @@ def test_modal_and_fe_agree(runs, lol):
 
 
 def test_rao_sweep_peaks_near_lambda_over_L_1():
-    from orchestrator.runs import rao_sweep
+    from hydroelastic.studies.runs import rao_sweep
     lambdas = [0.6, 0.8, 1.0, 1.2, 1.5, 2.0]
     table = rao_table(CASE, rao_sweep(CASE, ["modal", "fem"], lambdas, processes=2))
     col = f"M_nd@{0.5:.3f}"
@@ -74,7 +74,7 @@ def test_failing_fmu_mid_run_keeps_results(tmp_path):
 
 
 def test_every_scheme_converges_to_the_frequency_domain_as_dt_halves():
-    from orchestrator.runs import convergence_table
+    from hydroelastic.studies.runs import convergence_table
     rows = convergence_table(CASE, "modal", 1.0, (40, 80, 160))
     print("\nscheme x dt: |VBM/VBM_fd - 1| at midship, lambda/L = 1, linear extrapolation")
     for r in rows:
@@ -92,7 +92,7 @@ def test_every_scheme_converges_to_the_frequency_domain_as_dt_halves():
 @pytest.mark.parametrize("structure", ["modal", "fem"])
 def test_issc_hull_runs_end_to_end_at_its_cuts(structure):
     """The real hull (coarse shipped databases), output sections at the 8 cuts."""
-    from orchestrator.runs import prepare
+    from hydroelastic.studies.runs import prepare
     case = resolve("issc_6750teu")
     cuts = [c * 65.0 for c in (0.62755, 1.03755, 1.44755, 1.90455, 2.36155, 2.77155,
                                3.18155, 3.59155)]

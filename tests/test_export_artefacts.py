@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from orchestrator import export as X
-from orchestrator.cli import main
+from hydroelastic import export as X
+from hydroelastic.cli import main
 
 
 @pytest.fixture(scope="module")

@@ -1,18 +1,18 @@
 """Drop-in FMUs: the exported systems run unchanged in libcosim (DNV OSP) and in
 fmpy's SSP runner and give the orchestrator's Jacobi/hold result bit for bit.
 
-The exported system is the one the orchestrator runs (``orchestrator.runs.wave_system``)
+The exported system is the one the orchestrator runs (``hydroelastic.studies.runs.wave_system``)
 with ``force_interpolation = 0`` and the Jacobi/hold scheme; its step is a
 multiple of 2**-9 s so that libcosim's nanosecond clock and the doubles of
 the other masters give the FMUs the same (t_n, h) (see
-``orchestrator.export.libcosim_step``).
+``hydroelastic.export.libcosim_step``).
 """
 import numpy as np
 import pytest
 
 pytest.importorskip("libcosimpy")
 
-from orchestrator import export as X                      # noqa: E402
+from hydroelastic import export as X# noqa: E402
 from orchestrator.system import read_ssd                  # noqa: E402
 
 N_STEPS = 200
@@ -140,10 +140,10 @@ def test_exported_ssp_validates_and_its_fmus_pass(exports):
 def test_two_hydro_fmus_of_different_cases_in_one_execution(build_dir, tmp_path):
     """paper_barge's and a shorter barge's Hydro FMU (same code: they share the vendored
     modules) side by side in one libcosim execution give what each gives alone."""
-    from fmus.case import resolve
-    from fmus.hydro.build import build_hydro_fmu
-    from fmus.hydro.database import load_database
-    from orchestrator.runs import prepare
+    from hydroelastic.case import resolve
+    from hydroelastic.build import build_hydro_fmu
+    from hydroelastic.hydrodynamics.database import load_database
+    from hydroelastic.studies.runs import prepare
     toml = tmp_path / "short_barge.toml"
     toml.write_text('name = "short_barge"\n'
                     'description = "shorter barge for the two-case libcosim test"\n'

@@ -5,10 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from fmus.case import resolve
-from fmus.hydro import database as db
-from fmus.hydro.database import (DatabaseError, build_database, load_database, read_database,
-                                 save_database, summary)
+from hydroelastic.case import resolve
+from hydroelastic.hydrodynamics import database as db
+from hydroelastic.hydrodynamics.database import (DatabaseError, build_database, load_database, read_database, save_database, summary)
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +26,7 @@ def stations(cache):
 
 
 def test_shipped_databases_match_the_case(modal, stations):
-    from fmus.structure.basis import basis_from_case
+    from hydroelastic.structure import basis_from_case
     case = resolve("paper_barge")
     for ds, kind in ((modal, "modal"), (stations, "stations")):
         basis = basis_from_case(case, kind)
@@ -69,7 +68,7 @@ def test_save_load_roundtrip(modal, tmp_path):
 
 
 def test_irf_recomputed_on_load_equals_built(stations):
-    from fmus.hydro.irf import add_irf
+    from hydroelastic.hydrodynamics.irf import add_irf
     fresh = add_irf(stations.drop_vars(["irf", "time"]).copy(), stations.attrs["irf_dt"],
                     stations.attrs["irf_duration"],
                     tail_exponent=int(stations.attrs["irf_tail_exponent"]))
@@ -95,8 +94,8 @@ def test_box_barge_physics(modal, stations):
 
 
 def test_hydrostatic_stiffness_matches_structure(modal):
-    from fmus.structure.basis import basis_from_case
-    from fmus.structure.beam import beam_from_case
+    from hydroelastic.structure import basis_from_case
+    from hydroelastic.structure import beam_from_case
     case = resolve("paper_barge")
     beam = beam_from_case(case)
     _, _, C = beam.generalised_matrices(basis_from_case(case, "modal").modes)
@@ -202,8 +201,8 @@ def test_cache_roundtrip(tmp_path, monkeypatch):
 
 
 def _check_real_hull(kind):
-    from fmus.hydro.hull_geometry import hull_sections
-    from fmus.structure.beam import beam_from_case
+    from hydroelastic.hydrodynamics.hull_geometry import hull_sections
+    from hydroelastic.structure import beam_from_case
     case = resolve("issc_6750teu")
     sec = hull_sections(case)
     assert beam_from_case(case).total_mass() / case.rho == pytest.approx(sec.volume, rel=0.01)

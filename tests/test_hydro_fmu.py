@@ -20,7 +20,7 @@ def test_radiation_force_of_imposed_harmonic_heave(coupled_fmus, shipped_databas
     db = shipped_databases["modal"]
     omegas = db["omega"].values
     # the grid frequencies nearest the waves of lambda/L = 3, 2, 1
-    from fmus.case import resolve
+    from hydroelastic.case import resolve
     case = resolve("paper_barge")
     picks = [omegas[np.argmin(np.abs(omegas - case.wave_frequency(l)))] for l in (3.0, 2.0, 1.0)]
     h = step_factor * float(db["time"].values[1] - db["time"].values[0])
@@ -85,7 +85,7 @@ def test_excitation_matches_database_and_phase_against_eta(coupled_fmus, shipped
                                                            paper_case):
     db = shipped_databases["modal"]
     omega, t, rec = _regular(coupled_fmus, 1.0, paper_case)
-    from fmus.frequency_domain import interpolate_excitation
+    from hydroelastic.frequency_domain import interpolate_excitation
     X = interpolate_excitation(db, omega, math.pi)
     sel = t >= t[-1] - 2 * math.pi / omega
     for i in (0, 1, 2):
@@ -163,8 +163,8 @@ def test_hydro_bad_parameters(coupled_fmus, param, value, words):
 
 
 def test_basis_mismatch_is_refused(paper_case, shipped_databases, coupled_fmus, tmp_path):
-    from fmus.build import build_structure_fmu
-    from orchestrator.coupling import coupled_system
+    from hydroelastic.build import build_structure_fmu
+    from hydroelastic.coupling import coupled_system
     with pytest.raises(ValueError, match="does not match"):
         build_structure_fmu(paper_case, "modal", tmp_path, "modal", shipped_databases["stations"])
     with pytest.raises(ValueError, match="different bases"):

@@ -1,12 +1,11 @@
-"""Hull sections (b, A, volume) and BEM meshes (fmus.hydro.hull_geometry, fmus.hydro.mesh)."""
+"""Hull sections (b, A, volume) and BEM meshes (hydroelastic.hydrodynamics.hull_geometry, hydroelastic.hydrodynamics.mesh)."""
 
 import numpy as np
 import pytest
 
-from fmus.case import resolve
-from fmus.hydro.hull_geometry import (HullGeometryError, _triangles, hull_sections,
-                                      section_cuts)
-from fmus.hydro.mesh import MeshError, box_mesh, hull_mesh, load_hull_mesh
+from hydroelastic.case import resolve
+from hydroelastic.hydrodynamics.hull_geometry import (HullGeometryError, _triangles, hull_sections, section_cuts)
+from hydroelastic.hydrodynamics.mesh import MeshError, box_mesh, hull_mesh, load_hull_mesh
 
 MODEL_VOLUME = 0.31109          # m3, ISSC 2021 benchmark hull at model scale
 SCALE = 65.0
@@ -50,7 +49,7 @@ def test_box_mesh_has_no_waterline_face_and_exact_lid():
 
 
 def test_issc_volume_mass_and_lcg(issc):
-    from fmus.structure.beam import beam_from_case
+    from hydroelastic.structure import beam_from_case
     sec = hull_sections(issc)
     target = MODEL_VOLUME * SCALE ** 3
     assert sec.volume == pytest.approx(target, rel=5e-3)          # measured: -0.02 %
@@ -87,6 +86,6 @@ def test_missing_and_unreadable_mesh(tmp_path):
         load_hull_mesh(bad, "hydrostar")
     with pytest.raises(MeshError, match="panel_size"):
         box_mesh(10, 2, 1, -1.0)
-    from fmus.hydro.hull_geometry import _load_triangles
+    from hydroelastic.hydrodynamics.hull_geometry import _load_triangles
     with pytest.raises(HullGeometryError, match="no such file"):
         _load_triangles(str(tmp_path / "nope.hst"), "hydrostar", 1.0)

@@ -1,10 +1,10 @@
-"""Impulse response functions and Ogilvie's relations (fmus.hydro.irf)."""
+"""Impulse response functions and Ogilvie's relations (hydroelastic.hydrodynamics.irf)."""
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from fmus.hydro import irf
-from fmus.hydro.database import load_database
+from hydroelastic.hydrodynamics import irf
+from hydroelastic.hydrodynamics.database import load_database
 
 
 @pytest.fixture(scope="module")

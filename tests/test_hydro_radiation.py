@@ -4,9 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from fmus.case import resolve
-from fmus.hydro.database import load_database
-from fmus.hydro.irf import ogilvie
+from hydroelastic.hydrodynamics.database import coefficients
+
+from hydroelastic.case import resolve
+from hydroelastic.hydrodynamics.database import load_database
+from hydroelastic.hydrodynamics.irf import ogilvie
 from fmus.hydro.radiation import HydroModel, RadiationError, RadiationMemory
 from fmus.hydro.waves import ExcitationForce, regular_wave
 
@@ -20,7 +22,7 @@ def modal(tmp_path_factory):
 def steady_memory_force(ds, iw, j, dt, hold="mean"):
     """Drive dof j with v = cos(w t) (held per step), return (t, F) over the last period."""
     w = float(ds["omega"].values[iw])
-    rm = RadiationMemory.from_database(ds)
+    rm = RadiationMemory.from_coefficients(coefficients(ds))
     P = 2 * math.pi / w
     n_steps = int(math.ceil((rm.memory_time + 1.5 * P) / dt))
     F = np.zeros((n_steps, rm.n))
@@ -94,15 +96,15 @@ def test_end_of_step_hold_is_first_order(modal):
 
 def test_variable_steps_equal_constant_steps(modal):
     rng = np.random.default_rng(1)
-    rm1 = RadiationMemory.from_database(modal, 30.0)
-    rm2 = RadiationMemory.from_database(modal, 30.0)
+    rm1 = RadiationMemory.from_coefficients(coefficients(modal), 30.0)
+    rm2 = RadiationMemory.from_coefficients(coefficients(modal), 30.0)
     v = rng.normal(size=(400, rm1.n))
     for k in range(400):
         f1 = rm1.step(v[k], 0.1)
         rm2.step(v[k], 0.05)
         f2 = rm2.step(v[k], 0.05)          # same history, split in two
     assert np.allclose(f1, f2, rtol=1e-10, atol=1e-6 * np.abs(f1).max())
-    rm3 = RadiationMemory.from_database(modal, 30.0)
+    rm3 = RadiationMemory.from_coefficients(coefficients(modal), 30.0)
     for k in range(400):                   # irregular steps of the same velocity
         f3 = rm3.step(v[k], 0.03)
         f3 = rm3.step(v[k], 0.07)
@@ -110,7 +112,7 @@ def test_variable_steps_equal_constant_steps(modal):
 
 
 def test_state_save_restore_is_a_deep_copy(modal):
-    rm = RadiationMemory.from_database(modal, 20.0)
+    rm = RadiationMemory.from_coefficients(coefficients(modal), 20.0)
     rng = np.random.default_rng(2)
     for _ in range(100):
         rm.step(rng.normal(size=rm.n), 0.05)
@@ -130,8 +132,8 @@ def test_memory_time_and_input_errors(modal):
     T = float(modal["time"].values[-1])
     with pytest.raises(RadiationError, match=r"memory_time = 200.0 s exceeds the IRF length "
                                              r"120.0 s"):
-        RadiationMemory.from_database(modal, 200.0)
-    rm = RadiationMemory.from_database(modal, T)
+        RadiationMemory.from_coefficients(coefficients(modal), 200.0)
+    rm = RadiationMemory.from_coefficients(coefficients(modal), T)
     with pytest.raises(RadiationError, match="dofs"):
         rm.step(np.zeros(3), 0.05)
     with pytest.raises(RadiationError, match="dt"):
@@ -140,8 +142,8 @@ def test_memory_time_and_input_errors(modal):
 
 def test_hydro_model_outputs(modal):
     wave = regular_wave(1.0, 0.5, ramp_time=20.0)
-    hm = HydroModel(modal, wave, memory_time=60.0)
-    exc = ExcitationForce(modal, wave)
+    hm = HydroModel(coefficients(modal), wave, memory_time=60.0)
+    exc = ExcitationForce(coefficients(modal), wave)
     out = hm.outputs()
     assert out["eta"] == 0.0 and np.all(out["F"] == 0)
     for _ in range(600):
@@ -155,7 +157,7 @@ def test_hydro_model_outputs(modal):
     hm.set_state(state)
     o2 = hm.step(np.ones(hm.n), 0.05)
     assert np.array_equal(o1["F"], o2["F"])
-    side = HydroModel(modal, None, hydro_side=True)
+    side = HydroModel(coefficients(modal), None, hydro_side=True)
     with pytest.raises(RadiationError, match="needs the displacements"):
         side.step(np.zeros(side.n), 0.05)
     w = np.zeros(side.n)

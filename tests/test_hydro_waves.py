@@ -3,10 +3,12 @@ import math
 
 import numpy as np
 import pytest
+
+from hydroelastic.hydrodynamics.database import coefficients
 from scipy.signal import welch
 
-from fmus.case import resolve
-from fmus.hydro.database import load_database
+from hydroelastic.case import resolve
+from hydroelastic.hydrodynamics.database import load_database
 from fmus.hydro.waves import (ExcitationForce, WaveError, irregular_wave, jonswap,
                               regular_wave)
 
@@ -27,7 +29,7 @@ def test_regular_excitation_equals_formula(modal):
     """Acceptance: F_exc = Re{A X e^{-i w t}} within 0.1 % over a period."""
     A, w = 2.5, 0.7
     wave = regular_wave(A, w)
-    exc = ExcitationForce(modal, wave)
+    exc = ExcitationForce(coefficients(modal), wave)
     t = np.linspace(0, 2 * math.pi / w, 400)
     F = exc(t)
     for i in range(exc.n_dof):
@@ -54,7 +56,7 @@ def test_phase_convention_heave_head_seas(modal):
     # the total force arg(X) / omega = -0.70 s before it
     P = 2 * math.pi / w
     t = np.linspace(0.0, P, 4001)
-    exc = ExcitationForce(modal, regular_wave(1.0, w))
+    exc = ExcitationForce(coefficients(modal), regular_wave(1.0, w))
     t_peak = t[np.argmax(exc(t)[:, 0])]
     assert abs(t_peak - (np.angle(X) / w) % P) < 2 * (t[1] - t[0])
     assert t_peak == pytest.approx(P - 0.70, abs=0.02)
@@ -113,12 +115,12 @@ def test_bad_wave_inputs(modal):
     w_max = float(modal["omega"].values.max())
     with pytest.raises(WaveError, match=rf"wave frequency 3 rad/s .*outside the database range "
                                         rf"0.05-{w_max:.6g} rad/s"):
-        ExcitationForce(modal, regular_wave(1.0, 3.0))
+        ExcitationForce(coefficients(modal), regular_wave(1.0, 3.0))
     with pytest.raises(WaveError, match="outside the database range"):
-        ExcitationForce(modal, regular_wave(1.0, 0.01))
+        ExcitationForce(coefficients(modal), regular_wave(1.0, 0.01))
     with pytest.raises(WaveError, match="heading"):
-        ExcitationForce(modal, regular_wave(1.0, 0.5, heading=0.0))
+        ExcitationForce(coefficients(modal), regular_wave(1.0, 0.5, heading=0.0))
     with pytest.raises(WaveError, match="wave_frequency"):
         regular_wave(1.0, -0.5)
     with pytest.raises(WaveError, match="outside the database range"):
-        ExcitationForce(modal, irregular_wave(3.0, 6.0, duration=600, seed=1))
+        ExcitationForce(coefficients(modal), irregular_wave(3.0, 6.0, duration=600, seed=1))

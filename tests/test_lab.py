@@ -1,4 +1,4 @@
-"""Coupling-scheme laboratory (orchestrator.lab, issue 6).
+"""Coupling-scheme laboratory (hydroelastic.studies.lab, issue 6).
 
 The linear stability analysis of the master's update, IQN-ILS, and the
 acceptance numbers with the real paper_barge FMUs (modal structure, modal
@@ -14,14 +14,14 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator import lab
+from hydroelastic.studies import lab
 from orchestrator.master import _IQNILSRelaxation
 from orchestrator.system import Scheme, read_ssd, write_ssd
 
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
-    from orchestrator.runs import prepare
+    from hydroelastic.studies.runs import prepare
     return prepare("paper_barge", "modal", tmp_path_factory.mktemp("lab_fmus"))
 
 
@@ -222,7 +222,7 @@ def test_a_diverged_cell_is_recorded_also_for_an_fmu_error(fmus, monkeypatch):
 
 
 def test_coupling_study_command_writes_csv_heat_maps_and_verdict(fmus, tmp_path, capsys):
-    from orchestrator.cli import main
+    from hydroelastic.cli import main
     build = str(fmus["structure_fmu"].parent)
     out = tmp_path / "study"
     rc = main(["coupling-study", "--out", str(out), "--build-dir", build,

@@ -4,9 +4,11 @@ import math
 import numpy as np
 import pytest
 
+from hydroelastic.hydrodynamics.database import coefficients
+
 from fmus.hydro.radiation import HydroModel, RadiationMemory
-from fmus.hydro.state_space import (Realisation, StateSpaceError, StateSpaceRadiation,
-                                    ensure_state_space, realise)
+from fmus.hydro.state_space import Realisation, StateSpaceError, StateSpaceRadiation, realise
+from hydroelastic.hydrodynamics.state_space import ensure_state_space
 
 
 @pytest.fixture(scope="module")
@@ -54,8 +56,8 @@ def test_harmonic_force_matches_convolution(modal_db, omega):
     """Heave + pitch + first elastic mode driven harmonically: steady memory force."""
     dt = 0.1
     n = modal_db.sizes["radiating_dof"]
-    conv = RadiationMemory.from_database(modal_db)
-    ss = StateSpaceRadiation.from_database(modal_db)
+    conv = RadiationMemory.from_coefficients(coefficients(modal_db))
+    ss = StateSpaceRadiation.from_coefficients(coefficients(modal_db))
     amp = np.zeros(n)
     amp[:3] = [1.0, 0.02, 0.05]
     steps = int(300 / dt)
@@ -75,7 +77,7 @@ def test_harmonic_force_matches_convolution(modal_db, omega):
 
 def test_state_round_trip_and_hydro_model(modal_db):
     from fmus.hydro.waves import regular_wave
-    m = HydroModel(modal_db, regular_wave(1.0, 0.6, ramp_time=10.0), radiation="state_space")
+    m = HydroModel(coefficients(modal_db), regular_wave(1.0, 0.6, ramp_time=10.0), radiation="state_space")
     v = np.linspace(0.1, 0.2, m.n)
     for _ in range(5):
         m.step(v, 0.2)
@@ -85,13 +87,13 @@ def test_state_round_trip_and_hydro_model(modal_db):
     b = m.step(v, 0.2)["F"]
     assert np.array_equal(a, b)
     with pytest.raises(ValueError, match="radiation"):
-        HydroModel(modal_db, radiation="fft")
+        HydroModel(coefficients(modal_db), radiation="fft")
 
 
 def test_rao_state_space_matches_convolution():
     """Co-simulation through the FMUs, midship VBM, paper_barge modal."""
-    from fmus.case import resolve
-    from orchestrator.runs import prepare, wave_run
+    from hydroelastic.case import resolve
+    from hydroelastic.studies.runs import prepare, wave_run
     case = resolve("paper_barge")
     mid = list(case.x_sections).index(case.length / 2)
     p = prepare(case, "modal")

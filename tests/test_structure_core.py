@@ -4,10 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from fmus.case import resolve
-from fmus.structure.beam import Beam, beam_from_case
+from hydroelastic.case import resolve
+from fmus.structure.beam import Beam
+from hydroelastic.structure import beam_from_case
 from fmus.structure.fem import BeamFE
-from fmus.structure.models import structure_from_case
+from hydroelastic.structure import structure_from_case
 from fmus.structure.modes import AnalyticModes, dry_frequency, elastic_mode
 from fmus.structure.steppers import DuhamelStepper, NewmarkStepper, duhamel_coefficients
 
@@ -139,7 +140,7 @@ def test_modal_and_fe_wet_frequencies_agree(paper_case):
 
 def test_flexible_plate_needs_and_handles_many_modes():
     """EI 1e11 on a 300 m x 60 m x 0.5 m platform: 20 elastic modes stay accurate."""
-    from fmus.case import from_dict
+    from hydroelastic.case import from_dict
     plate = from_dict(dict(name="plate", hull=dict(length=300.0, breadth=60.0, draft=0.5),
                            stiffness=dict(EI=1e11), structure=dict(n_elastic_modes=20,
                                                                     n_elements=120)))

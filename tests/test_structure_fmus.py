@@ -7,9 +7,9 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from fmu_helpers import Runner, drive, harmonic_amplitude
-from fmus.case import CaseError, from_dict
+from hydroelastic.case import CaseError, from_dict
 from fmus.structure.basis import hat_functions
-from fmus.structure.models import structure_from_case
+from hydroelastic.structure import structure_from_case
 
 
 def test_fmus_validate(structure_fmus):
@@ -204,8 +204,8 @@ def test_bad_case_values_are_named(change, words):
 
 def test_build_is_skipped_when_inputs_are_unchanged(tmp_path, paper_case):
     import time
-    from fmus.build import build_structure_fmu
-    from fmus.case import from_dict
+    from hydroelastic.build import build_structure_fmu
+    from hydroelastic.case import from_dict
     p = build_structure_fmu(paper_case, "modal", tmp_path, "modal")
     stamp = p.stat().st_mtime_ns
     time.sleep(0.01)

@@ -1,8 +1,8 @@
-"""orchestrator/sweeps.py: RAO sweep and sea states, local pool vs dask.distributed."""
+"""hydroelastic/studies/sweeps.py: RAO sweep and sea states, local pool vs dask.distributed."""
 import numpy as np
 import pytest
 
-from orchestrator import sweeps
+from hydroelastic.studies import sweeps
 
 SCATTER = "Hs,Tp,heading_deg,duration_s,seed\n3.0,10.0,180,200,1\n2.0,11.0,180,200,2\n"
 
@@ -13,7 +13,7 @@ def test_turning_points():
 
 
 def test_rao_rows_equal_runs_rao_sweep():
-    from orchestrator.runs import rao_sweep
+    from hydroelastic.studies.runs import rao_sweep
     a = rao_sweep("paper_barge", ["modal"], [1.0], processes=1)
     b = sweeps.rao_sweep("paper_barge", ["modal"], [1.0], processes=1)
     for x, y in zip(a, b):

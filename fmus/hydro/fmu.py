@@ -15,37 +15,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import xarray as xr
 from pythonfmu.enums import Fmi2Causality
 from pythonfmu.variables import Boolean, Integer, Real
 
 from ..fmu_support import FMUError, HydroelasticSlave, check_finite
+from .coefficients import HydroCoefficients
 from .radiation import HydroModel
 from .waves import irregular_wave, regular_wave
 
 IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
 WAVE_KINDS = {0: "regular", 1: "jonswap", 2: "pm"}
 RADIATION_MODELS = {0: "convolution", 1: "state_space"}
-
-
-def database_from_arrays(config: dict, data: dict) -> xr.Dataset:
-    """The minimal database Dataset the hydro model needs, from the FMU resources."""
-    dofs = config["dof_names"]
-    X = data["excitation_real"] + 1j * data["excitation_imag"]
-    ds = xr.Dataset(
-        {"excitation_force": (("omega", "wave_direction", "influenced_dof"), X),
-         "irf": (("time", "influenced_dof", "radiating_dof"), data["irf"]),
-         "added_mass_inf": (("influenced_dof", "radiating_dof"), data["added_mass_inf"]),
-         "hydrostatic_stiffness": (("influenced_dof", "radiating_dof"),
-                                   data["hydrostatic_stiffness"])},
-        coords={"omega": data["omega"], "wave_direction": data["wave_direction"],
-                "time": data["time"], "influenced_dof": dofs, "radiating_dof": dofs})
-    if "ss_A" in data:       # state-space realisation of the IRF (radiation_model = 1)
-        ds["ss_A"] = (("ss_state", "ss_state_from"), data["ss_A"])
-        ds["ss_B"] = (("ss_state", "radiating_dof"), data["ss_B"])
-        ds["ss_C"] = (("influenced_dof", "ss_state"), data["ss_C"])
-        ds.attrs.update(config.get("state_space", {}))
-    return ds
 
 
 class HydroSlave(HydroelasticSlave):
@@ -118,7 +98,8 @@ class HydroSlave(HydroelasticSlave):
 
     def initialise(self):
         cfg = self.config
-        ds = database_from_arrays(cfg, self.data)
+        coefficients = HydroCoefficients.from_arrays(cfg["dof_names"], self.data,
+                                                     cfg.get("state_space"))
         t_irf = float(self.data["time"][-1])
         if not (self.memory_time > 0 and math.isfinite(self.memory_time)):
             raise FMUError(f"parameter memory_time = {self.memory_time} s must be > 0")
@@ -145,7 +126,7 @@ class HydroSlave(HydroelasticSlave):
                 wave = irregular_wave(self.Hs, self.Tp, duration=self.wave_duration,
                                       seed=int(self.seed), spectrum=kind, gamma=self.gamma,
                                       heading=self.wave_heading, ramp_time=self.ramp_time)
-            self.model = HydroModel(ds, wave, memory_time=self.memory_time,
+            self.model = HydroModel(coefficients, wave, memory_time=self.memory_time,
                                     hydro_side=bool(self.hydro_side), radiation=radiation)
         except ValueError as err:
             raise FMUError(str(err)) from err

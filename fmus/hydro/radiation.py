@@ -34,6 +34,7 @@ import math
 import numpy as np
 
 from .state_space import StateSpaceRadiation, check_step_input  # eager: see state_space
+from .waves import ExcitationForce
 
 LOG = logging.getLogger(__name__)
 
@@ -87,9 +88,9 @@ class RadiationMemory:
         self.reset()
 
     @classmethod
-    def from_database(cls, ds, memory_time: float | None = None) -> "RadiationMemory":
-        K = ds["irf"].transpose("time", "influenced_dof", "radiating_dof").values
-        return cls(ds["time"].values, K, memory_time)
+    def from_coefficients(cls, coefficients, memory_time: float | None = None
+                          ) -> "RadiationMemory":
+        return cls(coefficients.time, coefficients.irf, memory_time)
 
     # --- state ---------------------------------------------------------------
     def reset(self) -> None:
@@ -217,8 +218,9 @@ class HydroModel:
 
     Parameters
     ----------
-    ds : xarray.Dataset
-        Hydrodynamic database.
+    coefficients : fmus.hydro.coefficients.HydroCoefficients
+        Hydrodynamic coefficients (from a database:
+        :func:`hydroelastic.hydrodynamics.database.coefficients`).
     wave : fmus.hydro.waves.WaveField, optional
         Incident waves (None: calm water, F_exc = 0, eta = 0).
     memory_time : float, optional
@@ -227,8 +229,8 @@ class HydroModel:
         Also return - A_inf a - C w in F_rad (then :meth:`step` needs w and a).
     radiation : {"convolution", "state_space"}
         Memory force by the IRF convolution (:class:`RadiationMemory`) or by
-        the state-space realisation of the database (``ss_A``, ``ss_B``,
-        ``ss_C``, computed and cached if missing;
+        the state-space realisation of the coefficients (``ss_A``, ``ss_B``,
+        ``ss_C``, realised from the IRF if missing;
         :class:`fmus.hydro.state_space.StateSpaceRadiation`, whose cost per
         step does not depend on the memory time; ``memory_time`` does not
         apply to it).
@@ -241,28 +243,27 @@ class HydroModel:
     are used as given for that output (explicit coupling).
     """
 
-    def __init__(self, ds, wave=None, *, memory_time: float | None = None,
+    def __init__(self, coefficients, wave=None, *, memory_time: float | None = None,
                  hydro_side: bool = False, radiation: str = "convolution"):
-        from .waves import ExcitationForce
-        self.dofs = [str(v) for v in ds["radiating_dof"].values]
+        c = coefficients
+        self.dofs = list(c.dofs)
         self.n = len(self.dofs)
         if radiation not in RADIATION_MODELS:
             raise RadiationError(f"radiation = {radiation!r}; allowed: "
                                  f"{', '.join(map(repr, RADIATION_MODELS))}")
         self.radiation = radiation
         if radiation == "state_space":
-            if memory_time is not None and "time" in ds.coords and \
-                    memory_time > float(ds["time"].values[-1]) * (1 + 1e-12):
+            if memory_time is not None and memory_time > c.irf_duration * (1 + 1e-12):
                 raise RadiationError(f"memory_time = {memory_time} s exceeds the IRF length "
-                                     f"{float(ds['time'].values[-1])} s")
-            self.memory = StateSpaceRadiation.from_database(ds, memory_time)
+                                     f"{c.irf_duration} s")
+            self.memory = StateSpaceRadiation.from_coefficients(c, memory_time)
         else:
-            self.memory = RadiationMemory.from_database(ds, memory_time)
-        self.excitation = None if wave is None else ExcitationForce(ds, wave)
+            self.memory = RadiationMemory.from_coefficients(c, memory_time)
+        self.excitation = None if wave is None else ExcitationForce(c, wave)
         self.wave = wave
         self.hydro_side = bool(hydro_side)
-        self.A_inf = ds["added_mass_inf"].transpose("influenced_dof", "radiating_dof").values
-        self.C = ds["hydrostatic_stiffness"].transpose("influenced_dof", "radiating_dof").values
+        self.A_inf = c.added_mass_inf.copy()
+        self.C = c.hydrostatic_stiffness.copy()
         self.reset()
 
     def reset(self) -> None:

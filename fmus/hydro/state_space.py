@@ -52,26 +52,26 @@ Database storage
 ``ss_C (influenced_dof, ss_state)`` with attributes ``ss_order``,
 ``ss_tolerance``, ``ss_error_frequency``, ``ss_error_time``,
 ``ss_sample_dt``, ``ss_hankel_duration``, ``ss_max_real_pole``,
-``ss_irf_hash``; :func:`ensure_state_space` adds them to a database,
-reading them from the cache folder (``state_space_<hash>.nc``) or computing
-and caching them.
+``ss_irf_hash``; :func:`hydroelastic.hydrodynamics.state_space.ensure_state_space`
+adds them to a database, reading them from the cache folder
+(``state_space_<hash>.nc``) or computing and caching them.  This module is
+part of the FMU runtime (numpy and scipy only): a Hydro FMU built without a
+realisation computes one with :func:`realise` when its initialisation ends.
 """
 from __future__ import annotations
 
-import hashlib
 import logging
 import math
 import os
 import time as _time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import scipy.linalg as sla
 
 # eager (not lazy) imports: inside an FMU the vendored package's folder may be gone by the
 # time a lazy import runs (a previous instance's extraction removed)
-from .irf import trig_weights
+from .quadrature import trig_weights
 
 LOG = logging.getLogger(__name__)
 
@@ -365,126 +365,6 @@ def realise(time, K, *, tol: float = DEFAULT_TOL, omega_max: float | None = None
 
 
 # --------------------------------------------------------------------------
-# database storage
-# --------------------------------------------------------------------------
-def irf_hash(ds, tol=DEFAULT_TOL) -> str:
-    K = np.ascontiguousarray(
-        ds["irf"].transpose("time", "influenced_dof", "radiating_dof").values, dtype=float)
-    # float32: robust to last-bit differences of an IRF recomputed on load
-    h = hashlib.sha256(K.astype(np.float32).tobytes())
-    h.update(np.ascontiguousarray(ds["time"].values, dtype=float).tobytes())
-    h.update(f"v{ALGORITHM_VERSION} tol {tol!r}".encode())
-    return h.hexdigest()[:16]
-
-
-def add_state_space(ds, real: Realisation, key: str | None = None):
-    """Store a realisation in a database (in place, returned)."""
-    import xarray as xr
-    for v in ("ss_A", "ss_B", "ss_C"):
-        if v in ds:
-            del ds[v]
-    dofs_in = ds["radiating_dof"].values
-    dofs_out = ds["influenced_dof"].values
-    if real.B.shape[1] != len(dofs_in) or real.C.shape[0] != len(dofs_out):
-        raise StateSpaceError(f"realisation has {real.B.shape[1]} inputs and {real.C.shape[0]} "
-                              f"outputs; the database {len(dofs_in)} dofs")
-    ds["ss_A"] = xr.DataArray(real.A, dims=("ss_state", "ss_state_from"), attrs=dict(
-        long_name="state matrix of the radiation state-space model",
-        definition="x' = A x + B v, F_mem = -C x, K(t) ~ C exp(A t) B", units="1/s"))
-    ds["ss_B"] = xr.DataArray(real.B, dims=("ss_state", "radiating_dof"),
-                              coords={"radiating_dof": dofs_in},
-                              attrs=dict(long_name="input matrix (velocity of radiating_dof)"))
-    ds["ss_C"] = xr.DataArray(real.C, dims=("influenced_dof", "ss_state"),
-                              coords={"influenced_dof": dofs_out},
-                              attrs=dict(long_name="output matrix (memory force on "
-                                                   "influenced_dof)"))
-    for k, v in real.info.items():
-        ds.attrs[f"ss_{k}"] = v
-    ds.attrs["ss_irf_hash"] = key or ""
-    return ds
-
-
-def attach_cached(ds, *, tol: float = DEFAULT_TOL, cache_dir=None):
-    """Add a cached realisation to a database if one exists (never computes): what
-    :func:`fmus.hydro.database.read_database` does on load."""
-    if "irf" not in ds:
-        return ds
-    key = irf_hash(ds, tol)
-    if "ss_A" in ds and str(ds.attrs.get("ss_irf_hash", "")) == key:
-        return ds
-    if "ss_A" in ds:
-        LOG.info("stored state-space realisation does not match the IRF: dropped")
-        for v in ("ss_A", "ss_B", "ss_C"):
-            del ds[v]
-    d = _cache_dir(cache_dir)
-    path = None if d is None else d / f"state_space_{key}.nc"
-    if path is not None and path.is_file():
-        return ensure_state_space(ds, tol=tol, cache_dir=cache_dir)
-    return ds
-
-
-def realisation_from_database(ds) -> Realisation:
-    if "ss_A" not in ds:
-        raise StateSpaceError("database has no state-space realisation (ss_A, ss_B, ss_C); "
-                              "use fmus.hydro.state_space.ensure_state_space(ds)")
-    A = np.asarray(ds["ss_A"].values, float)
-    B = np.asarray(ds["ss_B"].transpose("ss_state", "radiating_dof").values, float)
-    C = np.asarray(ds["ss_C"].transpose("influenced_dof", "ss_state").values, float)
-    info = {k[3:]: v for k, v in ds.attrs.items() if k.startswith("ss_")}
-    return Realisation(A, B, C, info)
-
-
-def _cache_dir(cache_dir):
-    if cache_dir is False:
-        return None
-    if cache_dir is not None:
-        return Path(cache_dir)
-    env = os.environ.get("HYDROELASTIC_CACHE")       # as fmus.hydro.database.default_cache_dir
-    return Path(env).expanduser() if env else Path.home() / ".cache" / "hydroelastic"
-
-
-def ensure_state_space(ds, *, tol: float = DEFAULT_TOL, cache_dir=None):
-    """Add ss_A, ss_B, ss_C to a database with an IRF unless they match it already.
-
-    Read from ``<cache_dir>/state_space_<hash>.nc`` (hash of the IRF, the
-    tolerance and the algorithm version) or computed and written there
-    (``cache_dir=False``: no cache).  Returns the database (modified in place).
-    """
-    import xarray as xr
-    if "irf" not in ds:
-        raise StateSpaceError("database has no IRF: add it first (fmus.hydro.irf.add_irf)")
-    key = irf_hash(ds, tol)
-    if "ss_A" in ds and str(ds.attrs.get("ss_irf_hash", "")) == key:
-        return ds
-    d = _cache_dir(cache_dir)
-    path = None if d is None else d / f"state_space_{key}.nc"
-    if path is not None and path.is_file():
-        try:
-            with xr.open_dataset(path) as f:
-                f = f.load()
-            real = Realisation(f["A"].values, f["B"].values, f["C"].values,
-                               {k: v for k, v in f.attrs.items()})
-            if real.B.shape[1] == ds.sizes["radiating_dof"]:
-                return add_state_space(ds, real, key)
-        except Exception as err:  # noqa: BLE001 - a broken cache file is recomputed
-            LOG.warning("state-space cache %s unreadable (%s): recomputing", path, err)
-    K = ds["irf"].transpose("time", "influenced_dof", "radiating_dof").values
-    real = realise(ds["time"].values, K, tol=tol,
-                   omega_max=float(ds["omega"].max()) if "omega" in ds.coords else None)
-    if path is not None:
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            out = xr.Dataset({"A": (("s", "s2"), real.A), "B": (("s", "j"), real.B),
-                              "C": (("i", "s"), real.C)}, attrs=real.info)
-            tmp = path.with_suffix(f".tmp{os.getpid()}")
-            out.to_netcdf(tmp)
-            os.replace(tmp, path)
-        except OSError as err:
-            LOG.warning("could not cache the state-space realisation in %s: %s", path, err)
-    return add_state_space(ds, real, key)
-
-
-# --------------------------------------------------------------------------
 # stepping
 # --------------------------------------------------------------------------
 class StateSpaceRadiation:
@@ -515,15 +395,18 @@ class StateSpaceRadiation:
         self.reset()
 
     @classmethod
-    def from_database(cls, ds, memory_time: float | None = None) -> "StateSpaceRadiation":
-        """From ss_A, ss_B, ss_C of a database (computed and cached if missing).
+    def from_coefficients(cls, coefficients, memory_time: float | None = None
+                          ) -> "StateSpaceRadiation":
+        """From the realisation of :class:`~fmus.hydro.coefficients.HydroCoefficients`
+        (``ss_A``, ``ss_B``, ``ss_C``), or realised from its IRF when it has none.
 
         ``memory_time`` is accepted for interface compatibility; the
         realisation covers the IRF's whole length."""
-        if "ss_A" not in ds:
-            ensure_state_space(ds)
-        real = realisation_from_database(ds)
-        return cls(real.A, real.B, real.C, real.info)
+        c = coefficients
+        if c.ss_A is None:
+            real = realise(c.time, c.irf, tol=DEFAULT_TOL, omega_max=float(np.max(c.omega)))
+            return cls(real.A, real.B, real.C, real.info)
+        return cls(c.ss_A, c.ss_B, c.ss_C, c.ss_info)
 
     def discretise(self, dt: float):
         """(Phi, Gamma) of the zero-order hold over dt (cached)."""

@@ -3,7 +3,7 @@
 A wave field is a sum of components k (amplitude a_k, frequency omega_k,
 phase phase_k), one heading beta (pi = head seas, travelling towards -x).
 With the database convention (exp(-i omega t), crest at midship at t = 0,
-see :mod:`fmus.hydro.bem`):
+see :mod:`hydroelastic.hydrodynamics.bem`):
 
     eta_mid(t) = r(t) sum_k a_k cos(omega_k t + phase_k)
                = r(t) Re{ sum_k a_k e^{-i (omega_k t + phase_k)} },
@@ -255,22 +255,21 @@ def irregular_wave(hs: float, tp: float, *, duration: float, seed: int = 0,
 
 
 class ExcitationForce:
-    """F_exc(t) of a wave field on the dofs of a database.
+    """F_exc(t) of a wave field on the dofs of a set of hydrodynamic coefficients.
 
     Parameters
     ----------
-    ds : xarray.Dataset
-        Database with ``excitation_force(omega, wave_direction, influenced_dof)``.
+    coefficients : fmus.hydro.coefficients.HydroCoefficients
+        ``excitation (omega, wave_direction, dof)`` per unit wave amplitude.
     wave : WaveField
     heading_tolerance : float
         rad; the wave heading must match one of the database's.
     """
 
-    def __init__(self, ds, wave: WaveField, heading_tolerance: float = 1e-6):
+    def __init__(self, coefficients, wave: WaveField, heading_tolerance: float = 1e-6):
         self.wave = wave
-        X = ds["excitation_force"]
-        w = ds["omega"].values
-        heads = np.atleast_1d(ds["wave_direction"].values).astype(float)
+        w = coefficients.omega
+        heads = coefficients.wave_direction
         d = np.abs((heads - wave.heading + np.pi) % (2 * np.pi) - np.pi)
         j = int(np.argmin(d))
         if d[j] > heading_tolerance:
@@ -285,8 +284,8 @@ class ExcitationForce:
                 f"wave frequency {bad[0]:.6g} rad/s"
                 f"{f' (and {bad.size - 1} more)' if bad.size > 1 else ''} is outside the "
                 f"database range {w.min():.6g}-{w.max():.6g} rad/s (no extrapolation)")
-        Xh = X.isel(wave_direction=j).transpose("omega", "influenced_dof").values
-        self.dofs = [str(v) for v in ds["influenced_dof"].values]
+        Xh = coefficients.excitation[:, j, :]
+        self.dofs = list(coefficients.dofs)
         self.X = np.stack([np.interp(wave.omegas, w, Xh[:, i].real)
                            + 1j * np.interp(wave.omegas, w, Xh[:, i].imag)
                            for i in range(Xh.shape[1])], axis=1)          # (n_comp, n_dof)

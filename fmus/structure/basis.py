@@ -96,23 +96,14 @@ def hat_functions(x_nodes, x, deriv: int = 0) -> np.ndarray:
     return out
 
 
-def fe_nodes(case) -> np.ndarray:
-    """FE node positions of a case (uniform elements over the beam)."""
-    return np.linspace(case.x_aft, case.x_fore, case.n_elements + 1)
+def dof_units(kind: str, n_dof: int) -> tuple[list, list]:
+    """Units of the interface dofs of a basis and of their generalised forces.
 
-
-def basis_from_case(case, kind: str, beam=None) -> InterfaceBasis:
-    """The interface basis of a case: ``modal`` or ``stations``."""
-    from .beam import beam_from_case
-    from .modes import AnalyticModes
+    ``modal``: heave (m, N), pitch (rad, N.m), then the elastic modes (m, N:
+    unit-amplitude mode shapes); ``stations``: nodal deflections (m, N).
+    """
     if kind not in KINDS:
         raise ValueError(f"basis = {kind!r}; allowed: {', '.join(KINDS)}")
-    if kind == "stations":
-        return InterfaceBasis("stations", case.x_aft, case.x_fore, x_nodes=fe_nodes(case))
-    beam = beam or beam_from_case(case)
-    if beam.uniform:
-        modes = AnalyticModes(beam.length, case.n_elastic_modes, beam.x_aft, beam.x_g())
-    else:
-        from .fem import FEModes
-        modes = FEModes.dry(beam, case.n_elastic_modes, max(case.n_elements, 80))
-    return InterfaceBasis("modal", case.x_aft, case.x_fore, modes=modes)
+    if kind == "modal":
+        return (["m", "rad"] + ["m"] * (n_dof - 2), ["N", "N.m"] + ["N"] * (n_dof - 2))
+    return ["m"] * n_dof, ["N"] * n_dof

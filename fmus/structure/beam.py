@@ -16,9 +16,33 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..case import Table
-
 LOG = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Table:
+    """A distribution along the hull: values at stations ``x`` (m).
+
+    ``kind = "linear"`` interpolates linearly between the points;
+    ``kind = "step"`` holds ``value[i]`` on ``[x[i], x[i+1])`` (len(value) =
+    len(x) - 1), as a segmented model's mass table does.
+    """
+
+    x: tuple
+    value: tuple
+    kind: str = "linear"
+
+    def __call__(self, x):
+        x = np.asarray(x, dtype=float)
+        xs, vs = np.asarray(self.x), np.asarray(self.value)
+        if self.kind == "linear":
+            return np.interp(x, xs, vs)
+        idx = np.clip(np.searchsorted(xs, x, side="right") - 1, 0, len(vs) - 1)
+        return vs[idx]
+
+    @property
+    def breakpoints(self):
+        return np.asarray(self.x, dtype=float)
 
 
 def _as_function(value, name):
@@ -156,44 +180,6 @@ class Beam:
         K = (W2 * (w * self.EI(x))) @ W2.T
         C = (W * (w * self.k_f(x))) @ W.T
         return M, K, C
-
-
-def beam_from_case(case, mass_scale: float = 1.0, stiffness_scale: float = 1.0) -> Beam:
-    """The :class:`Beam` of a case (box barge or mesh hull).
-
-    For a mesh hull the waterline breadth (and a "displacement" mass) come
-    from the hull mesh, so the beam floats at the mesh's waterline; a mass
-    table with ``balance_to_displacement`` is scaled so that weight equals
-    buoyancy.
-    """
-    breakpoints = []
-    for d in (case.mass, case.bending_stiffness):
-        if isinstance(d, Table):
-            breakpoints += list(d.breakpoints)
-    if case.mesh_file is None:
-        breadth = case.breadth
-        area = case.breadth * case.draft
-        volume = area * case.beam_length
-        sectional_area = area
-    else:
-        from ..hydro.hull_geometry import hull_sections
-        sec = hull_sections(case)
-        breadth, sectional_area, volume = sec.breadth, sec.area, sec.volume
-    mass = case.mass
-    if isinstance(mass, str) and mass == "displacement":
-        mass = (case.rho * sectional_area if not callable(sectional_area)
-                else (lambda x, f=sectional_area: case.rho * f(x)))
-    elif isinstance(mass, Table) and case.mass_balance:
-        tmp = Beam(case.x_aft, case.x_fore, mass, 1.0, 1.0, case.rho, case.g,
-                   tuple(breakpoints))
-        factor = case.rho * volume / tmp.total_mass()
-        LOG.info("mass table scaled by %.5f so that weight equals buoyancy", factor)
-        mass = Table(mass.x, tuple(v * factor for v in mass.value), mass.kind)
-    uniform = not callable(mass) and not callable(case.bending_stiffness) and not callable(breadth)
-    if isinstance(mass, Table) or isinstance(case.bending_stiffness, Table):
-        uniform = False
-    return Beam(case.x_aft, case.x_fore, mass, case.bending_stiffness, breadth,
-                case.rho, case.g, tuple(breakpoints), uniform, mass_scale, stiffness_scale)
 
 
 def _dist_to_json(value, beam, name):

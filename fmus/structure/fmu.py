@@ -15,6 +15,7 @@ from pythonfmu.enums import Fmi2Causality, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real
 
 from ..fmu_support import FMUError, HydroelasticSlave
+from .basis import dof_units
 from .beam import beam_from_dict
 from .models import build_structure
 
@@ -68,12 +69,12 @@ class _StructureSlave(HydroelasticSlave):
         self.register_array("V", "V", self.n_sections, OUT, unit="N",
                             description="vertical shear force at x_section[{i}] (V = dM/dx)")
         self.register_array("q", "q", self.n_modes, OUT,
-                            units=["m", "rad"] + ["m"] * (self.n_modes - 2),
+                            units=dof_units("modal", self.n_modes)[0],
                             description="modal amplitude {i} (1 heave, 2 pitch, 3.. elastic)")
         self.register_array("x_section", "x_section", self.n_sections, PAR, unit="m",
                             description="x of output section {i}, from the aft end / AP")
         self.register_array("q_start", "q_start", self.n_modes, PAR,
-                            units=["m", "rad"] + ["m"] * (self.n_modes - 2),
+                            units=dof_units("modal", self.n_modes)[0],
                             description="initial amplitude of dry mode {i} (free-vibration start)")
         if cfg["basis"] == "stations":
             self.register_array("x_dof", "x_dof", self.n, CALC, unit="m",

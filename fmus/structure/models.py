@@ -485,17 +485,3 @@ def build_structure(beam, kind: str, *, basis: str = "modal", n_elastic_modes: i
         raise ValueError(f"basis = {basis!r}; allowed: 'modal', 'stations'")
     return ModalStructure(beam, modes, b, x_sections, damping_ratio, added_mass_inf,
                           hydrostatics)
-
-
-def structure_from_case(case, kind: str, basis: str | None = None, *, mass_scale=1.0,
-                        stiffness_scale=1.0, **options):
-    """Build the modal or FE structure of a case; keyword options override the case."""
-    from .beam import beam_from_case
-    ref = beam_from_case(case)
-    beam = ref if (mass_scale, stiffness_scale) == (1.0, 1.0) else ref.with_scales(
-        mass_scale, stiffness_scale)
-    kw = dict(n_elastic_modes=case.n_elastic_modes, n_elements=case.n_elements,
-              x_sections=case.x_sections, damping_ratio=case.damping_ratio)
-    kw.update({k: v for k, v in options.items() if v is not None})
-    basis = basis or ("stations" if kind == "fem" else "modal")
-    return build_structure(beam, kind, basis=basis, reference_beam=ref, **kw)

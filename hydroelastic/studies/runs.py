@@ -2,7 +2,7 @@
 
 This is the application layer behind ``hydroelastic run | rao | reference``:
 it builds (or reuses) the case's FMUs, couples them with
-:mod:`orchestrator.coupling`, runs :func:`orchestrator.master.run`, fits the
+:mod:`hydroelastic.coupling`, runs :func:`orchestrator.master.run`, fits the
 steady amplitudes over whole periods (:mod:`orchestrator.fit`) and puts the
 frequency-domain reference of the same model beside them.  The master itself
 never sees any of the physics used here.
@@ -17,10 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .coupling import coupled_system
-from .fit import steady_amplitude
-from .master import MasterError, run as run_master
-from .system import Scheme
+from hydroelastic.case import basis_of
+from hydroelastic.coupling import coupled_system
+from orchestrator.fit import steady_amplitude
+from orchestrator.master import MasterError, run as run_master
+from orchestrator.system import Scheme
 
 LOG = logging.getLogger(__name__)
 
@@ -30,20 +31,16 @@ STEPS_PER_PERIOD = 50
 PERIODS = 40
 
 
-def basis_of(structure: str) -> str:
-    return "stations" if structure == "fem" else "modal"
-
-
 def prepare(case, structure: str, build_dir=None, force: bool = False,
             coarse: bool = False) -> dict:
     """Database and FMUs of a case for one structure (built once, then reused).
 
     ``coarse`` takes the coarse database variant (fewer frequencies; the one
     shipped for ``issc_6750teu``)."""
-    from fmus.build import build_structure_fmu
-    from fmus.case import resolve
-    from fmus.hydro.build import build_hydro_fmu
-    from fmus.hydro.database import load_database
+    from hydroelastic.build import build_structure_fmu
+    from hydroelastic.case import resolve
+    from hydroelastic.build import build_hydro_fmu
+    from hydroelastic.hydrodynamics.database import load_database
     case = resolve(case)
     basis = basis_of(structure)
     db = load_database(case, basis, progress=False, coarse=coarse)
@@ -87,7 +84,7 @@ def wave_system(case, structure: str, lambda_over_L: float, *, dt=None, periods=
     """The coupled System of a regular head wave of length lambda_over_L * L.
 
     Returns ``(system, prepared, omega)``; ``n_steps`` (if given) overrides
-    ``periods``.  :func:`wave_run` runs this system; ``orchestrator.export``
+    ``periods``.  :func:`wave_run` runs this system; ``hydroelastic.export``
     writes it for other simulators.
     """
     p = prepared or prepare(case, structure)
@@ -122,7 +119,7 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
              scheme: Scheme | None = None, prepared=None, out_dir=None, progress=None,
              hydro_parameters=None, structure_parameters=None) -> WaveRun:
     """Regular head wave of length lambda_over_L * L, amplitude from the case."""
-    from fmus.frequency_domain import response
+    from hydroelastic.frequency_domain import response
     system, p, omega = wave_system(case, structure, lambda_over_L, dt=dt, periods=periods,
                                    scheme=scheme, prepared=prepared,
                                    hydro_parameters=hydro_parameters,
@@ -147,11 +144,6 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
     return run
 
 
-def nondimensional_scales(case):
-    s = case.rho * case.g * case.wave_amplitude * case.length * case.breadth
-    return dict(M=s * case.length, V=s)
-
-
 def _rao_point(args):
     case, structure, lol, dt, periods = args
     r = wave_run(case, structure, lol, dt=dt, periods=periods)
@@ -163,7 +155,7 @@ def _rao_point(args):
 def rao_sweep(case, structures, lambdas, *, dt=None, periods=PERIODS, processes=2,
               progress=None) -> list:
     """RAO points (time domain and frequency domain) over lambda/L, in parallel processes."""
-    from fmus.case import resolve
+    from hydroelastic.case import resolve
     case = resolve(case)
     for s in structures:           # build once, before the workers start
         prepare(case, s)
@@ -185,7 +177,7 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=PERIODS, processes=
 
 def rao_table(case, rows) -> list[dict]:
     """Rows of rao.csv: lambda_over_L, omega, heave, pitch, M_nd@x/L, V_nd@x/L (+ _fd)."""
-    sc = nondimensional_scales(case)
+    sc = case.scales()
     k_of = lambda om: om**2 / case.g
     table = []
     for r in rows:
@@ -224,12 +216,12 @@ def convergence_table(case, structure="modal", lambda_over_L=1.0,
                       extrapolation="linear", periods=PERIODS) -> list[dict]:
     """Midship VBM error against the frequency domain, per scheme and step, with the
     observed order log2(e(h) / e(h/2))."""
-    from fmus.case import resolve
+    from hydroelastic.case import resolve
     case = resolve(case)
     p = prepare(case, structure)
     omega = case.wave_frequency(lambda_over_L)
     T = 2 * math.pi / omega
-    j = int(np.argmin(np.abs(np.asarray(case.x_sections) - case.length / 2)))
+    j = case.midship_section
     rows = []
     for name in schemes:
         prev = None

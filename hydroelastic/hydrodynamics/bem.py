@@ -35,7 +35,7 @@ Hydrostatic stiffness of the generalised modes (SPEC section 3):
     C_ij = rho g iint_WP phi_i phi_j dA = rho g int b(x) phi_i(x) phi_j(x) dx,
 
 with b(x) the waterline breadth of the BEM panel mesh itself, cut exactly
-at Gauss points (:func:`fmus.hydro.hull_geometry.section_cuts`); for the
+at Gauss points (:func:`hydroelastic.hydrodynamics.hull_geometry.section_cuts`); for the
 box barge this is rho g B int phi_i phi_j dx, identical to the structure's C.
 (For purely vertical dofs Capytaine's generalised formula
 -rho g iint_S phi_i phi_j n_z dS is the same quantity with a one-point rule per panel.)
@@ -125,7 +125,7 @@ def solve(hull, basis, omegas, headings, *, rho: float, g: float, depth: float,
 
     Parameters
     ----------
-    hull : fmus.hydro.mesh.HullMesh
+    hull : hydroelastic.hydrodynamics.mesh.HullMesh
     basis : InterfaceBasis
     omegas : array_like
         Finite wave frequencies (rad/s), > 0.

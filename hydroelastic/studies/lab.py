@@ -50,8 +50,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .master import END_WEIGHTS, FMUError, MEAN_WEIGHTS, DivergenceError, MasterError
-from .system import Scheme
+from orchestrator.master import END_WEIGHTS, FMUError, MEAN_WEIGHTS, DivergenceError, MasterError
+from orchestrator.system import Scheme
 
 LOG = logging.getLogger(__name__)
 
@@ -131,7 +131,7 @@ def mass_ratios(case, structure: str, database, *, scale: float = 1.0,
     eigenvalue of ``M^-1 T^T A_inf T`` (structure coordinates).
     """
     import scipy.linalg as sla
-    from fmus.structure.models import structure_from_case
+    from hydroelastic.structure import structure_from_case
     if ratio_by not in RATIO_BY:
         raise ValueError(f"ratio_by = {ratio_by!r}; allowed: {', '.join(RATIO_BY)}")
     sa, ms = (scale, 1.0) if ratio_by == "added-mass" else (1.0, scale)
@@ -393,7 +393,7 @@ def sdof_critical_ratio(scheme: Scheme, force_interpolation: int = 1, *, h: floa
 
 
 def _surrogate_model(case, structure, database, variant, scale, ratio_by):
-    from fmus.structure.models import structure_from_case
+    from hydroelastic.structure import structure_from_case
     sa, ms = (scale, 1.0) if ratio_by == "added-mass" else (1.0, scale)
     A = _matrix(database, "added_mass_inf")
     C = _matrix(database, "hydrostatic_stiffness")
@@ -444,8 +444,8 @@ def predicted_threshold(case, structure, database, scheme: Scheme, step_size, *,
 # --------------------------------------------------------------------------
 def reference_vbm(case, structure, database, omega, variant, scale, ratio_by="added-mass"):
     """Frequency-domain midship VBM amplitude of the same scaled model (N m)."""
-    from fmus.frequency_domain import response
-    from fmus.structure.models import structure_from_case
+    from hydroelastic.frequency_domain import response
+    from hydroelastic.structure import structure_from_case
     sa, ms = (scale, 1.0) if ratio_by == "added-mass" else (1.0, scale)
     db = database
     if sa != 1.0:
@@ -457,13 +457,8 @@ def reference_vbm(case, structure, database, omega, variant, scale, ratio_by="ad
                                 mass_scale=ms, added_mass_inf=A if on_structure else None)
     fd = response(case, structure, db, [omega], structure_model=model,
                   added_mass_on_structure=on_structure)
-    j = _midship(case)
+    j = case.midship_section
     return float(abs(fd["bending_moment"].values[0, j]))
-
-
-def _midship(case):
-    xs = np.asarray(case.x_sections)
-    return int(np.argmin(np.abs(xs - case.length / 2)))
 
 
 def cell_parameters(variant, scale, ratio_by):
@@ -498,10 +493,10 @@ def run_cell(structure_fmu, hydro_fmu, case, *, variant: str, scheme: str | Sche
     given), ``mean_iterations``, ``max_iterations``, ``wall_time`` (s),
     ``n_steps``, ``settled``.
     """
-    from fmus.case import resolve
-    from .coupling import coupled_system
-    from .fit import steady_amplitude
-    from .master import run as run_master
+    from hydroelastic.case import resolve
+    from hydroelastic.coupling import coupled_system
+    from orchestrator.fit import steady_amplitude
+    from orchestrator.master import run as run_master
     case = resolve(case)
     if variant not in VARIANTS:
         raise ValueError(f"variant = {variant!r}; allowed: {', '.join(VARIANTS)}")
@@ -516,7 +511,7 @@ def run_cell(structure_fmu, hydro_fmu, case, *, variant: str, scheme: str | Sche
     sp, hp = cell_parameters(variant, scale, ratio_by)
     hp.update(wave_frequency=omega, wave_amplitude=case.wave_amplitude,
               ramp_time=RAMP_PERIODS * T)
-    j = _midship(case)
+    j = case.midship_section
     system = coupled_system(structure_fmu, hydro_fmu, step_size=h, stop_time=n_steps * h,
                             scheme=sch, hydro_side=variant == "hydro",
                             structure_parameters=sp, hydro_parameters=hp,
@@ -716,7 +711,7 @@ def coupling_study(case, structure="modal", out_dir=None, *, schemes=DEFAULT_SCH
     "verdict"}``; with ``out_dir`` writes ``study.csv``, ``thresholds.csv``,
     ``heatmap_<metric>.png`` and ``verdict.txt`` there.
     """
-    from fmus.case import resolve
+    from hydroelastic.case import resolve
     from .runs import prepare
     t_start = time.perf_counter()
     case = resolve(case)
@@ -1044,7 +1039,7 @@ def _cell_text(metric, r, z):
 
 
 # --------------------------------------------------------------------------
-# command line (registered from orchestrator.cli)
+# command line (registered from hydroelastic.cli)
 # --------------------------------------------------------------------------
 def _floats(text):
     return tuple(float(v) for v in text.split(","))
@@ -1085,7 +1080,7 @@ def cmd_coupling_study(args) -> int:
 
 def cmd_coupling_run(args) -> int:
     """hydroelastic coupling-run: one cell of the laboratory."""
-    from fmus.case import resolve
+    from hydroelastic.case import resolve
     from .runs import prepare
     case = resolve(args.case)
     p = prepare(case, args.structure, args.build_dir)

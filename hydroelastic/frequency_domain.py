@@ -21,7 +21,7 @@ import numpy as np
 import xarray as xr
 
 from .case import resolve
-from .structure.models import structure_from_case
+from .structure import structure_from_case
 
 
 def _matrices(ds, name, *dims):
@@ -124,15 +124,3 @@ def response(case, structure: str, database: xr.Dataset, omegas, *, heading=math
                    heading=heading, radiation=radiation, memory_time=memory_time,
                    convention="complex amplitudes, exp(-i omega t), wave crest at midship"))
     return ds
-
-
-def nondimensional(ds: xr.Dataset, case) -> xr.Dataset:
-    """RAOs as in the paper: VBM / (rho g A L^2 B), VSF / (rho g A L B)."""
-    case = resolve(case)
-    A = ds.attrs["wave_amplitude"]
-    s = case.rho * case.g * A * case.length * case.breadth
-    return xr.Dataset({"M_nd": np.abs(ds["bending_moment"]) / (s * case.length),
-                       "V_nd": np.abs(ds["shear_force"]) / s,
-                       "heave": np.abs(ds["heave"]) / A,
-                       "pitch": np.abs(ds["pitch"]) / (A * 2 * math.pi / (
-                           ds["lambda_over_L"] * case.length))})

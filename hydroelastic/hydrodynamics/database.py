@@ -8,7 +8,7 @@ influenced_dof), complex), plus
 
 - ``added_mass_inf(influenced_dof, radiating_dof)``: the omega = inf solve;
 - ``hydrostatic_stiffness(influenced_dof, radiating_dof)``: rho g int b phi_i phi_j dx;
-- ``irf(time, influenced_dof, radiating_dof)``: K(t), see :mod:`fmus.hydro.irf`;
+- ``irf(time, influenced_dof, radiating_dof)``: K(t), see :mod:`hydroelastic.hydrodynamics.irf`;
 - ``basis_shape(radiating_dof, x_basis)``: the fields phi_j(x) sampled on
   257 points, ``basis_x_nodes(node)`` for a stations basis;
 - attributes: the basis (kind, names, signature), provenance (case name,
@@ -18,7 +18,7 @@ influenced_dof), complex), plus
 Index order everywhere: entry (i, j) is the force on influenced dof i due to
 the motion (velocity, acceleration, displacement) of radiating dof j.
 Excitation forces are referenced to a wave crest at midship at t = 0 (see
-:mod:`fmus.hydro.bem`).
+:mod:`hydroelastic.hydrodynamics.bem`).
 
 Storage.  Complex variables are split into real and imaginary parts
 (``cpt.io.xarray.separate_complex_values``; a ``complex`` dimension
@@ -29,7 +29,7 @@ recomputed on load from the stored damping with the stored parameters
 (deterministic, a fraction of a second).
 
 Lookup (:func:`load_database`): the database shipped in
-``fmus/hydro/data/<case>_<basis>.nc`` if its key matches, then the cache
+``hydroelastic/hydrodynamics/data/<case>_<basis>.nc`` if its key matches, then the cache
 (``$HYDROELASTIC_CACHE`` or ``~/.cache/hydroelastic``), else a build.  The
 key hashes what the database depends on: the hydrodynamic fields of the
 case (hull and mesh file contents, water, headings, frequency settings,
@@ -51,6 +51,8 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+
+from fmus.hydro.coefficients import HydroCoefficients
 
 LOG = logging.getLogger(__name__)
 
@@ -170,7 +172,7 @@ def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=Non
 
     Parameters
     ----------
-    case : fmus.case.Case or str
+    case : hydroelastic.case.Case or str
     basis_kind : {"modal", "stations"}
     coarse : bool
         Coarser grid: a third of the frequencies and, for the parametric
@@ -192,7 +194,7 @@ def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=Non
     """
     import capytaine as cpt
     from ..case import resolve
-    from ..structure.basis import basis_from_case
+    from ..structure import basis_from_case
     from . import bem
     from .irf import add_irf, fitted_added_mass_inf, ogilvie_check
     from .mesh import hull_mesh
@@ -399,6 +401,32 @@ def read_database(path) -> xr.Dataset:
     return ds
 
 
+def coefficients(ds: xr.Dataset) -> HydroCoefficients:
+    """The arrays a Hydro model runs on (:class:`fmus.hydro.coefficients.HydroCoefficients`),
+    in the order of the database's ``radiating_dof``; with the state-space realisation
+    (and its ``ss_*`` attributes, prefix dropped) when the database has one."""
+    dofs = [str(d) for d in ds["radiating_dof"].values]
+    pair = dict(influenced_dof=dofs, radiating_dof=dofs)
+    X = ds["excitation_force"].transpose("omega", "wave_direction", "influenced_dof")
+    kw = {}
+    if "ss_A" in ds:
+        kw = dict(ss_A=ds["ss_A"].values,
+                  ss_B=ds["ss_B"].transpose("ss_state", "radiating_dof").sel(
+                      radiating_dof=dofs).values,
+                  ss_C=ds["ss_C"].transpose("influenced_dof", "ss_state").sel(
+                      influenced_dof=dofs).values,
+                  ss_info={k[3:]: (v.item() if hasattr(v, "item") else v)
+                           for k, v in ds.attrs.items() if k.startswith("ss_")})
+    return HydroCoefficients(
+        dofs=dofs, omega=ds["omega"].values, wave_direction=ds["wave_direction"].values,
+        excitation=X.sel(influenced_dof=dofs).values, time=ds["time"].values,
+        irf=ds["irf"].transpose("time", "influenced_dof", "radiating_dof").sel(**pair).values,
+        added_mass_inf=ds["added_mass_inf"].transpose(
+            "influenced_dof", "radiating_dof").sel(**pair).values,
+        hydrostatic_stiffness=ds["hydrostatic_stiffness"].transpose(
+            "influenced_dof", "radiating_dof").sel(**pair).values, **kw)
+
+
 def _attrs_of(path: Path) -> dict:
     try:
         with xr.open_dataset(path, engine=_engine()) as f:
@@ -414,7 +442,7 @@ def load_database(case, basis_kind: str, *, cache_dir=None, build: bool = True,
 
     Parameters
     ----------
-    case : fmus.case.Case or str
+    case : hydroelastic.case.Case or str
     basis_kind : {"modal", "stations"}
     cache_dir : path, optional
         Cache folder (default :func:`default_cache_dir`).
@@ -426,7 +454,7 @@ def load_database(case, basis_kind: str, *, cache_dir=None, build: bool = True,
         The coarse variant (see :func:`build_database`).
     """
     from ..case import resolve
-    from ..structure.basis import basis_from_case
+    from ..structure import basis_from_case
     case = resolve(case)
     basis = basis_from_case(case, basis_kind)
     key = database_key(case, basis, coarse=coarse)
@@ -494,7 +522,7 @@ def summary(ds: xr.Dataset) -> str:
 
 def rebuild_shipped(case_name: str = "paper_barge", kinds=("modal", "stations"),
                     progress: bool = True) -> list[Path]:
-    """Rebuild the databases shipped in ``fmus/hydro/data`` (maintainers)."""
+    """Rebuild the databases shipped in ``hydroelastic/hydrodynamics/data`` (maintainers)."""
     out = []
     for kind in kinds:
         ds = build_database(case_name, kind, cache_dir=False, progress=progress)

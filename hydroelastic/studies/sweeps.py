@@ -16,12 +16,12 @@ the FMUs into its own build folder if they are missing there) and keeps it.  The
 results are the same numbers either way (same code, same inputs; tested).
 
 What a RAO point costs (paper_barge, 2000 steps) and what this module saves
-against :func:`orchestrator.runs.rao_sweep`: the case preparation (database
+against :func:`hydroelastic.studies.runs.rao_sweep`: the case preparation (database
 read, IRF recomputed for the stations basis, FMU build-key checks) once per
 worker instead of once per point, and the frequency-domain reference once per
 structure for all frequencies in the parent instead of once per point (it
 rebuilt the structure model, an eigenproblem, each time).  Rows are identical
-to :func:`orchestrator.runs.rao_sweep`'s.
+to :func:`hydroelastic.studies.runs.rao_sweep`'s.
 
 Sea states
 ----------
@@ -149,9 +149,9 @@ def run_jobs(fn, jobs, *, scheduler=None, processes: int = 2, progress=None,
 
 
 def prepared(case, structure: str, build_dir=None) -> dict:
-    """:func:`orchestrator.runs.prepare`, once per process."""
-    from fmus.case import resolve
-    from orchestrator.runs import prepare
+    """:func:`hydroelastic.studies.runs.prepare`, once per process."""
+    from hydroelastic.case import resolve
+    from hydroelastic.studies.runs import prepare
     case = resolve(case)
     key = (case.key(), structure, str(build_dir))
     p = _PREPARED.get(key)
@@ -170,7 +170,7 @@ def _rao_job(job):
     """One RAO point: the co-simulation and its amplitude fits (no FD reference)."""
     import time as _t
     from orchestrator.master import run as run_master
-    from orchestrator.runs import steady_amplitudes, wave_system
+    from hydroelastic.studies.runs import steady_amplitudes, wave_system
     t0 = _t.perf_counter()
     case, structure, lol, dt, periods, radiation, build_dir = job
     p = prepared(case, structure, build_dir)
@@ -189,7 +189,7 @@ def _rao_job(job):
 def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: int = 2,
               scheduler=None, radiation: str = "convolution", build_dir=None,
               progress=None) -> list:
-    """RAO points over lambda/L, rows as :func:`orchestrator.runs.rao_sweep` returns them.
+    """RAO points over lambda/L, rows as :func:`hydroelastic.studies.runs.rao_sweep` returns them.
 
     Parameters
     ----------
@@ -198,9 +198,9 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
     scheduler : str or dask.distributed.Client, optional
         Run on a dask cluster instead of the local process pool.
     """
-    from fmus.case import resolve
-    from fmus.frequency_domain import response
-    from orchestrator.runs import PERIODS
+    from hydroelastic.case import resolve
+    from hydroelastic.frequency_domain import response
+    from hydroelastic.studies.runs import PERIODS
     if radiation not in RADIATION:
         raise ValueError(f"radiation = {radiation!r}; allowed: convolution, state-space")
     case = resolve(case)
@@ -282,7 +282,7 @@ def turning_points(y) -> np.ndarray:
 
 
 def _sea_state_job(job):
-    from orchestrator.coupling import coupled_system
+    from hydroelastic.coupling import coupled_system
     from orchestrator.master import run as run_master
     t0 = time.perf_counter()
     case, structure, s, dt, radiation, build_dir = job
@@ -292,7 +292,7 @@ def _sea_state_job(job):
     n = int(math.ceil(s["duration_s"] / h - 1e-9))
     ramp = 2 * s["Tp"]
     xs = list(case.x_sections)
-    j = min(range(len(xs)), key=lambda k: abs(xs[k] - case.length / 2))
+    j = case.midship_section
     hp = dict(wave_kind=1 if s["spectrum"] == "jonswap" else 2, Hs=s["Hs"], Tp=s["Tp"],
               gamma=s["gamma"], seed=int(s["seed"]), wave_duration=n * h,
               wave_heading=math.radians(s["heading_deg"]), ramp_time=ramp,
@@ -327,7 +327,7 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
     state, ``vbm_<name>.csv`` (time, eta, M) and ``vbm_<name>.nc`` (the same, the
     turning points and the statistics as attributes).
     """
-    from fmus.case import resolve
+    from hydroelastic.case import resolve
     if radiation not in RADIATION:
         raise ValueError(f"radiation = {radiation!r}; allowed: convolution, state-space")
     case = resolve(case)
@@ -378,10 +378,10 @@ def write_sea_states(rows, out_dir) -> Path:
 # --------------------------------------------------------------------------
 def cmd_rao(args) -> int:
     """RAO sweep (local processes or a dask cluster), rao.csv and figures 5 and 8."""
-    from fmus.case import resolve
-    from orchestrator import plots
-    from orchestrator.cli import _Bar, _lambdas, _write_csv
-    from orchestrator.runs import rao_table
+    from hydroelastic.case import resolve
+    from hydroelastic import plots
+    from hydroelastic.cli import _Bar, _lambdas, _write_csv
+    from hydroelastic.studies.runs import rao_table
     case = resolve(args.case)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -397,8 +397,8 @@ def cmd_rao(args) -> int:
     table = rao_table(case, rows)
     _write_csv(out / "rao.csv", table)
     xs = list(case.x_sections)
-    j = min(range(len(xs)), key=lambda k: abs(xs[k] - case.length / 2))
-    jq = min(range(len(xs)), key=lambda k: abs(xs[k] - case.length / 4))
+    j = case.midship_section
+    jq = case.section_index(case.length / 4)
     tm, tv = f"{xs[j] / case.length:.3f}", f"{xs[jq] / case.length:.3f}"
     plots.rao_figure(table, f"M_nd@{tm}", r"VBM / $\rho g A L^2 B$",
                      f"{case.name}: VBM RAO at x/L = {tm}", out / "fig5_vbm_rao.png")
@@ -417,7 +417,7 @@ def cmd_rao(args) -> int:
 
 def cmd_sea_states(args) -> int:
     """Irregular sea states of a scatter file: VBM statistics and series."""
-    from orchestrator.cli import _Bar
+    from hydroelastic.cli import _Bar
     t0 = time.perf_counter()
     bar = _Bar("sea states")
     try:
@@ -452,7 +452,7 @@ def cmd_bench(args) -> int:
 
 def register(sub) -> None:
     """Add ``bench`` and ``sea-states``, and ``--scheduler`` / ``--radiation`` to ``rao``."""
-    from orchestrator.cli import _add_case
+    from hydroelastic.cli import _add_case
     rao = sub.choices.get("rao")
     if rao is not None:
         rao.add_argument("--scheduler", default=None,

@@ -143,7 +143,7 @@ def waterline_lid(mesh, panel_size: float):
     """A lid fitted to the waterline of a ship-like (xOz-symmetric, single-hull) mesh.
 
     The waterline breadth b(x) is cut exactly from the mesh at stations
-    ``panel_size`` apart (:func:`fmus.hydro.hull_geometry.section_cuts`);
+    ``panel_size`` apart (:func:`hydroelastic.hydrodynamics.hull_geometry.section_cuts`);
     each station's half-breadth is divided into equal panels, so that the
     lid covers the waterplane up to the piecewise-linear waterline (unlike
     ``generate_lid``, which keeps only the cells of a Cartesian grid that lie
@@ -270,7 +270,7 @@ def hull_mesh(case, panel_size: float | None = None, lid: bool = True) -> HullMe
 
     Parameters
     ----------
-    case : fmus.case.Case
+    case : hydroelastic.case.Case
     panel_size : float, optional
         Panel size (m) of the parametric barge (default ``case.panel_size``);
         for a mesh file it sets the lid's panel size only.

@@ -25,8 +25,8 @@ def _add_case(p):
 
 def cmd_modes(args) -> int:
     """Dry natural frequencies: modal (analytic or FE-derived) vs FE, side by side."""
-    from fmus.case import resolve
-    from fmus.structure.beam import beam_from_case
+    from hydroelastic.case import resolve
+    from hydroelastic.structure import beam_from_case
     from fmus.structure.fem import BeamFE
     from fmus.structure.modes import dry_frequency
     case = resolve(args.case)
@@ -67,7 +67,7 @@ def cmd_modes(args) -> int:
 
 def cmd_build(args) -> int:
     """Build the FMUs of a case."""
-    from fmus.build import build_all
+    from hydroelastic.build import build_all
     kinds = ("modal", "fem") if args.structure == "both" else (args.structure,)
     t0 = time.perf_counter()
     built = build_all(args.case, args.out, kinds, with_hydro=not args.no_hydro,
@@ -125,12 +125,11 @@ def _write_csv(path, rows):
 
 
 def _run_figures(case, runs, out, tag):
-    from orchestrator import plots
-    from orchestrator.runs import nondimensional_scales
-    sc = nondimensional_scales(case)
+    from hydroelastic import plots
+    sc = case.scales()
     xs = list(case.x_sections)
-    j = min(range(len(xs)), key=lambda k: abs(xs[k] - case.length / 2))
-    jq = min(range(len(xs)), key=lambda k: abs(xs[k] - case.length / 4))
+    j = case.midship_section
+    jq = case.section_index(case.length / 4)
     files = [
         plots.time_signal_figure(runs, f"structure.M[{j + 1}]", sc["M"], r"VBM / $\rho g A L^2 B$",
                                  f"{case.name}: midship VBM, {tag}", out / "fig6_vbm_time.png"),
@@ -147,8 +146,8 @@ def _run_figures(case, runs, out, tag):
 
 def cmd_run(args) -> int:
     """One regular-wave co-simulation: signals, distributions, CSV + NetCDF + PNG."""
-    from fmus.case import resolve
-    from orchestrator.runs import nondimensional_scales, prepare, wave_run
+    from hydroelastic.case import resolve
+    from hydroelastic.studies.runs import prepare, wave_run
     case = resolve(args.case)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -167,7 +166,7 @@ def cmd_run(args) -> int:
         finally:
             bar.close()
         runs.append(r)
-    sc = nondimensional_scales(case)
+    sc = case.scales()
     rows = []
     for r in runs:
         for j, x in enumerate(r.x_section):
@@ -192,8 +191,8 @@ def cmd_run(args) -> int:
 
 
 def cmd_rao(args) -> int:
-    """RAO sweep over lambda/L (local processes or a dask cluster): see orchestrator.sweeps."""
-    from orchestrator.sweeps import cmd_rao as sweep
+    """RAO sweep over lambda/L (local processes or a dask cluster): see hydroelastic.studies.sweeps."""
+    from hydroelastic.studies.sweeps import cmd_rao as sweep
     args.scheduler = getattr(args, "scheduler", None)
     args.radiation = getattr(args, "radiation", "convolution")
     return sweep(args)
@@ -201,15 +200,15 @@ def cmd_rao(args) -> int:
 
 def cmd_reference(args) -> int:
     """Frequency-domain RAOs alone (seconds)."""
-    from fmus.case import resolve
-    from fmus.frequency_domain import response
-    from fmus.hydro.database import load_database
-    from orchestrator.runs import basis_of, nondimensional_scales
+    from hydroelastic.case import resolve
+    from hydroelastic.frequency_domain import response
+    from hydroelastic.hydrodynamics.database import load_database
+    from hydroelastic.case import basis_of
     case = resolve(args.case)
     kinds = ("modal", "fem") if args.structure == "both" else (args.structure,)
     lambdas = _lambdas(args.lambda_over_L)
     omegas = [case.wave_frequency(l) for l in lambdas]
-    sc = nondimensional_scales(case)
+    sc = case.scales()
     rows = []
     for kind in kinds:
         fd = response(case, kind, load_database(case, basis_of(kind)), omegas)
@@ -224,7 +223,7 @@ def cmd_reference(args) -> int:
             rows.append(d)
     path = _write_csv(Path(args.out) / "reference.csv", rows)
     xs = list(case.x_sections)
-    j = min(range(len(xs)), key=lambda k: abs(xs[k] - case.length / 2))
+    j = case.midship_section
     tag = f"M_nd@{xs[j] / case.length:.3f}"
     print(f"{'structure':>9} {'lambda/L':>8} {'omega':>8} {'heave':>8} {'pitch':>8} {tag:>12}")
     for d in rows:
@@ -236,8 +235,8 @@ def cmd_reference(args) -> int:
 
 def cmd_database(args) -> int:
     """Build (or load) a hydrodynamic database and print its summary."""
-    from fmus.case import resolve
-    from fmus.hydro.database import load_database, save_database, summary
+    from hydroelastic.case import resolve
+    from hydroelastic.hydrodynamics.database import load_database, save_database, summary
     case = resolve(args.case)
     t0 = time.perf_counter()
     ds = load_database(case, args.basis, progress=True)
@@ -250,7 +249,7 @@ def cmd_database(args) -> int:
 
 def cmd_convergence(args) -> int:
     """Error of the midship VBM against the frequency domain: scheme x dt, observed order."""
-    from orchestrator.runs import convergence_table
+    from hydroelastic.studies.runs import convergence_table
     rows = convergence_table(args.case, args.structure, args.lambda_over_L,
                              tuple(int(v) for v in args.steps.split(",")),
                              schemes=tuple(args.schemes.split(",")),
@@ -269,7 +268,7 @@ def cmd_convergence(args) -> int:
 
 def cmd_demo(args) -> int:
     """The main job: the paper's figures 5-10 for a case, with a summary table."""
-    from fmus.case import resolve
+    from hydroelastic.case import resolve
     case = resolve(args.case)
     out = Path(args.out)
     t0 = time.perf_counter()
@@ -364,21 +363,20 @@ def make_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_build)
     # command modules of their own (system export, coupling lab, sweeps and benchmarks)
     import importlib
-    import importlib.util
     for name in COMMAND_MODULES:
-        if importlib.util.find_spec(f"orchestrator.{name}") is not None:
-            importlib.import_module(f"orchestrator.{name}").register(sub)
+        importlib.import_module(name).register(sub)
     return p
 
 
-COMMAND_MODULES = ("export", "lab", "sweeps")
+COMMAND_MODULES = ("hydroelastic.export", "hydroelastic.studies.lab",
+                   "hydroelastic.studies.sweeps")
 
 
 def main(argv=None) -> int:
     args = make_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
-    from fmus.case import CaseError
+    from hydroelastic.case import CaseError
     from orchestrator.master import MasterError
     try:
         return args.func(args)

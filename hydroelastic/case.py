@@ -2,7 +2,7 @@
 
 A case file describes the hull, the water, the beam (mass and bending
 stiffness distributions), the discretisation and the waves.  Built-in cases
-live in ``fmus/cases/*.toml``; any other path to a TOML file works the same
+live in ``hydroelastic/cases/*.toml``; any other path to a TOML file works the same
 way.  Every key is documented in ``docs/cases.md``.
 
 Loading validates every value and raises :class:`CaseError` with a message
@@ -20,40 +20,38 @@ from pathlib import Path
 
 import numpy as np
 
+from fmus.structure.beam import Table
+
+from .dispersion import frequency_from_wavelength, wavenumber
+
 LOG = logging.getLogger(__name__)
 
 CASES_DIR = Path(__file__).parent / "cases"
 DEFAULT_CASE = "paper_barge"
+#: the structure models, in the order "both" expands to
+STRUCTURES = ("modal", "fem")
+#: the interface basis each structure exchanges with the Hydro FMU
+BASIS_OF = {"modal": "modal", "fem": "stations"}
+
+
+def structures(choice: str) -> tuple:
+    """The structures of a ``--structure`` choice: ``"both"`` is modal and fem."""
+    if choice == "both":
+        return STRUCTURES
+    if choice not in STRUCTURES:
+        raise ValueError(f"structure = {choice!r}; allowed: {', '.join(STRUCTURES)}, both")
+    return (choice,)
+
+
+def basis_of(structure: str) -> str:
+    """Interface basis of a structure: ``modal`` (modal) or ``stations`` (fem)."""
+    if structure not in BASIS_OF:
+        raise ValueError(f"structure = {structure!r}; allowed: {', '.join(STRUCTURES)}")
+    return BASIS_OF[structure]
 
 
 class CaseError(ValueError):
     """A case file holds a value that cannot be used."""
-
-
-@dataclass(frozen=True)
-class Table:
-    """A distribution along the hull: values at stations ``x`` (m).
-
-    ``kind = "linear"`` interpolates linearly between the points;
-    ``kind = "step"`` holds ``value[i]`` on ``[x[i], x[i+1])`` (len(value) =
-    len(x) - 1), as a segmented model's mass table does.
-    """
-
-    x: tuple
-    value: tuple
-    kind: str = "linear"
-
-    def __call__(self, x):
-        x = np.asarray(x, dtype=float)
-        xs, vs = np.asarray(self.x), np.asarray(self.value)
-        if self.kind == "linear":
-            return np.interp(x, xs, vs)
-        idx = np.clip(np.searchsorted(xs, x, side="right") - 1, 0, len(vs) - 1)
-        return vs[idx]
-
-    @property
-    def breakpoints(self):
-        return np.asarray(self.x, dtype=float)
 
 
 @dataclass(frozen=True)
@@ -101,15 +99,38 @@ class Case:
         d = asdict(self)
         d.pop("source", None)
         d.pop("description", None)
-        if self.mesh_file:
+        if self.mesh_file:       # the mesh's content, not where the case is installed
             d["mesh_sha"] = hashlib.sha256(Path(self.mesh_file).read_bytes()).hexdigest()
+            d["mesh_file"] = Path(self.mesh_file).name
         blob = json.dumps(d, sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
     def wave_frequency(self, lambda_over_L: float) -> float:
         """Wave frequency (rad/s) of a wave of length lambda_over_L * L (dispersion)."""
-        from .dispersion import frequency_from_wavelength
         return frequency_from_wavelength(lambda_over_L * self.length, self.g, self.depth)
+
+    def wave_number(self, omega: float) -> float:
+        """k (rad/m) of the dispersion relation omega^2 = g k tanh(k h) in the case's
+        depth: the one wave number of the nondimensional pitch (docs/conventions.md)."""
+        return wavenumber(omega, self.g, self.depth)
+
+    def scales(self, amplitude: float | None = None) -> dict:
+        """Nondimensional scales of the responses to a wave of amplitude A (default the
+        case's): ``M`` = rho g A L^2 B, ``V`` = rho g A L B, ``heave`` = A (m);
+        pitch is scaled by A k (:meth:`wave_number`)."""
+        A = self.wave_amplitude if amplitude is None else float(amplitude)
+        s = self.rho * self.g * A * self.length * self.breadth
+        return dict(M=s * self.length, V=s, heave=A)
+
+    def section_index(self, x: float) -> int:
+        """Index of the output section nearest to x (m)."""
+        xs = self.x_sections
+        return min(range(len(xs)), key=lambda k: abs(xs[k] - x))
+
+    @property
+    def midship_section(self) -> int:
+        """Index of the output section nearest to L/2."""
+        return self.section_index(self.length / 2)
 
 
 def builtin_cases() -> list[str]:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from fmpy import read_model_description
 
-from .system import Component, Scheme, System, connect_arrays
+from orchestrator.system import Component, Scheme, System, connect_arrays
 
 
 def array_size(fmu_path, name: str) -> int:

@@ -215,7 +215,7 @@ def hull_sections(case) -> HullSections:
 
     Parameters
     ----------
-    case : fmus.case.Case
+    case : hydroelastic.case.Case
         A case with a mesh (``case.mesh_file``, ``case.mesh_format``,
         ``case.mesh_scale``: model-scale lengths are multiplied by it) or the
         parametric box barge (no mesh).

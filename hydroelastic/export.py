@@ -1,9 +1,9 @@
 """Drop-in FMUs: export the coupled system for other masters, run it there, cross-check.
 
 The same FMUs and the same :class:`~orchestrator.system.System` the
-orchestrator runs (built by :func:`orchestrator.runs.wave_system`, i.e.
-:func:`orchestrator.runs.prepare` + :func:`orchestrator.coupling.coupled_system`,
-exactly as :func:`orchestrator.runs.wave_run` does) are written as
+orchestrator runs (built by :func:`hydroelastic.studies.runs.wave_system`, i.e.
+:func:`hydroelastic.studies.runs.prepare` + :func:`hydroelastic.coupling.coupled_system`,
+exactly as :func:`hydroelastic.studies.runs.wave_run` does) are written as
 
 * a self-contained **SSP 1.0 package** (``<name>.ssp``: ``SystemStructure.ssd``
   with components, connections, parameter values, units and the
@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .system import (NS, SSD_NAME, Scheme, System, SystemDescriptionError, _fmt_real,
+from orchestrator.system import (NS, SSD_NAME, Scheme, System, SystemDescriptionError, _fmt_real,
                      match_variables, read_ssd, split_signal, ssd_tree)
 
 LOG = logging.getLogger(__name__)
@@ -102,7 +102,7 @@ def exported_system(case, structure: str, lambda_over_L: float = 1.0, *, dt=None
                     hydro_parameters=None) -> tuple[System, dict]:
     """The System that is exported (and that the comparisons run).
 
-    It is :func:`orchestrator.runs.wave_system` with the Jacobi/hold scheme,
+    It is :func:`hydroelastic.studies.runs.wave_system` with the Jacobi/hold scheme,
     ``force_interpolation = 0`` on the structure, the step rounded by
     :func:`libcosim_step` and ``hydro.F[*]`` added to the recorded signals.
 
@@ -123,10 +123,10 @@ def exported_system(case, structure: str, lambda_over_L: float = 1.0, *, dt=None
     Returns
     -------
     (System, dict)
-        The system and the :func:`orchestrator.runs.prepare` dict.
+        The system and the :func:`hydroelastic.studies.runs.prepare` dict.
     """
-    from fmus.case import resolve
-    from .runs import STEPS_PER_PERIOD, prepare, wave_system
+    from hydroelastic.case import resolve
+    from hydroelastic.studies.runs import STEPS_PER_PERIOD, prepare, wave_system
     if structure not in ("modal", "fem"):
         raise ValueError(f"structure = {structure!r}; allowed 'modal' or 'fem'")
     case = resolve(case)
@@ -510,7 +510,7 @@ def run_jacobi(system: System, signals=COMPARED_SIGNALS, n_steps=None) -> dict:
     Returns ``{"time": (N,), signal: (N,)}`` for steps 1..N (the initial row is
     left out, as the other masters do not report it).
     """
-    from .master import run
+    from orchestrator.master import run
     s = copy.deepcopy(system)
     n = _n_steps(s, n_steps)
     s.stop_time = s.start_time + n * s.step_size
@@ -867,8 +867,8 @@ def cross_check(out, case="paper_barge", n_steps: int = 200, build_dir=None) -> 
 
     Returns ``{model: folder}``.
     """
-    from fmus.case import resolve
-    from .runs import STEPS_PER_PERIOD, prepare
+    from hydroelastic.case import resolve
+    from hydroelastic.studies.runs import STEPS_PER_PERIOD, prepare
     case = resolve(case)
     pm = prepare(case, "modal", build_dir=build_dir)
     pf = prepare(case, "fem", build_dir=build_dir)
@@ -1047,7 +1047,7 @@ def fmu_table(fmus: dict) -> str:
 
 def default_fmus(case="paper_barge", build_dir=None) -> dict:
     """``{title: FMU}`` of a case: structure modal, structure FEM, hydro (modal and stations)."""
-    from .runs import prepare
+    from hydroelastic.studies.runs import prepare
     pm = prepare(case, "modal", build_dir=build_dir)
     pf = prepare(case, "fem", build_dir=build_dir)
     return {"StructureModal": pm["structure_fmu"], "StructureFEM": pf["structure_fmu"],

@@ -1,0 +1,114 @@
+"""The FMUs of a case: what goes into each one, and building them.
+
+A structure FMU carries the case's beam, sections and interface basis (and
+A_inf of the database when one is given); a Hydro FMU carries the database's
+coefficients (:class:`fmus.hydro.coefficients.HydroCoefficients`) and the
+wave defaults.  The FMUs themselves are built by :func:`fmus.build.build_fmu`,
+which vendors the FMU runtime only: an FMU is rebuilt when its runtime, its
+case or its database change, and never when the application does.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from fmus.build import build_fmu, build_key, code_hash
+from fmus.structure.basis import dof_units
+from fmus.structure.beam import beam_to_dict
+
+from .case import STRUCTURES, basis_of, resolve
+from .structure import basis_from_case, beam_from_case
+
+
+def structure_config(case, kind: str, basis: str, beam=None) -> dict:
+    """The ``config.json`` of a structure FMU."""
+    beam = beam or beam_from_case(case)
+    b = basis_from_case(case, basis, beam)
+    units, force_units = dof_units(basis, b.n_dof)
+    x_dof = [float("nan")] * b.n_dof if basis == "modal" else b.x_nodes.tolist()
+    return dict(case=case.name, case_key=case.key(), kind=kind, basis=basis,
+                basis_signature=b.signature(), dof_names=b.names, dof_units=units,
+                dof_force_units=force_units, x_dof=x_dof, beam=beam_to_dict(beam),
+                n_elastic_modes=case.n_elastic_modes,
+                n_elastic_modes_output=case.n_elastic_modes,
+                n_elements=case.n_elements, x_sections=list(case.x_sections),
+                damping_ratio=case.damping_ratio)
+
+
+def build_structure_fmu(case, kind: str, out_dir, basis: str | None = None, database=None,
+                        force: bool = False) -> Path:
+    """Build the StructureModal (``kind="modal"``) or StructureFEM FMU of a case.
+
+    ``database`` (an xarray Dataset of the same case and basis) supplies A_inf;
+    without it A_inf = 0 and the hydrostatics come from k_f = rho g b(x).
+    """
+    case = resolve(case)
+    basis = basis or basis_of(kind)
+    if kind == "fem" and basis != "stations":
+        raise ValueError(f"the FE structure has a stations interface basis, not {basis!r}")
+    config = structure_config(case, kind, basis)
+    data = {}
+    db_key = None
+    if database is not None:
+        sig = database.attrs.get("basis_signature")
+        if sig != config["basis_signature"]:
+            raise ValueError(
+                f"hydrodynamic database basis {database.attrs.get('basis_kind')!r} "
+                f"(signature {sig}) does not match the {kind} structure's {basis} basis "
+                f"(signature {config['basis_signature']}) of case {case.name!r}")
+        data["added_mass_inf"] = np.asarray(database["added_mass_inf"].values, float)
+        db_key = database.attrs.get("database_key", sig)
+    model = f"structure_{kind}"
+    dest = Path(out_dir) / f"{case.name}_{model}_{basis}.fmu"
+    key = build_key(code_hash(), case.key(), model, basis, db_key)
+    return build_fmu(model, config, data, dest, key, force)
+
+
+def hydro_config(case, basis: str, database) -> tuple[dict, dict]:
+    """``config.json`` and ``data.npz`` contents of a Hydro FMU."""
+    from .hydrodynamics.database import coefficients
+    c = coefficients(database)
+    units, force_units = dof_units(basis, c.n_dof)
+    omega_1 = case.wave_frequency(1.0)
+    config = dict(case=case.name, case_key=case.key(), basis=basis,
+                  basis_signature=database.attrs.get("basis_signature"),
+                  database_key=database.attrs.get("database_key"), dof_names=c.dofs,
+                  dof_units=units, dof_force_units=force_units,
+                  wave_amplitude=case.wave_amplitude, wave_frequency=omega_1,
+                  wave_heading=float(case.headings[0]),
+                  ramp_time=round(3 * 2 * math.pi / omega_1, 6),
+                  memory_time=min(case.memory_time, c.irf_duration))
+    if c.ss_A is not None:        # state-space realisation (radiation_model = 1)
+        config["state_space"] = c.ss_info
+    return config, c.to_arrays()
+
+
+def build_hydro_fmu(case, basis: str, out_dir, database, force: bool = False) -> Path:
+    """Build ``<case>_hydro_<basis>.fmu`` into out_dir."""
+    case = resolve(case)
+    config, data = hydro_config(case, basis, database)
+    dest = Path(out_dir) / f"{case.name}_hydro_{basis}.fmu"
+    key = build_key(code_hash(), case.key(), "hydro", basis, config["database_key"])
+    return build_fmu("hydro", config, data, dest, key, force)
+
+
+def build_all(case=None, out_dir=None, structures=STRUCTURES, with_hydro=True,
+              force=False) -> dict:
+    """Build every FMU of a case into ``out_dir`` (default ``build/<case>``).
+
+    Returns a dict name -> path: ``structure_modal``, ``structure_fem``, and
+    ``hydro_modal`` / ``hydro_stations`` when the hydrodynamic part is built.
+    """
+    from .hydrodynamics.database import load_database
+    case = resolve(case)
+    out_dir = Path(out_dir or Path("build") / case.name)
+    built = {}
+    for kind in structures:
+        basis = basis_of(kind)
+        db = load_database(case, basis) if with_hydro else None
+        built[f"structure_{kind}"] = build_structure_fmu(case, kind, out_dir, basis, db, force)
+        if db is not None:
+            built[f"hydro_{basis}"] = build_hydro_fmu(case, basis, out_dir, db, force)
+    return built

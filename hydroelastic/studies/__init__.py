@@ -1,0 +1,1 @@
+"""Studies of a case: runs, sweeps, sea states, the coupling laboratory."""
