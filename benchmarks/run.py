@@ -97,7 +97,8 @@ def database_with_memory(case, basis: str, memory: float):
     return ds
 
 
-def fmus_with_memory(case, structure: str, memory: float) -> dict:
+def fmus_with_memory(case, structure: str, memory: float):
+    from hydroelastic.studies.prepare import PreparedCase
     from hydroelastic.build import build_structure_fmu
     from hydroelastic.build import build_hydro_fmu
     from hydroelastic.case import resolve
@@ -106,9 +107,9 @@ def fmus_with_memory(case, structure: str, memory: float) -> dict:
     basis = basis_of(structure)
     ds = database_with_memory(case, basis, memory)
     out = HERE / "build" / f"mem{int(memory)}"
-    return dict(case=case, database=ds, basis=basis,
-                structure_fmu=build_structure_fmu(case, structure, out, basis, ds),
-                hydro_fmu=build_hydro_fmu(case, basis, out, ds))
+    return PreparedCase(case=case, structure=structure, basis=basis, database=ds,
+                        structure_fmu=build_structure_fmu(case, structure, out, basis, ds),
+                        hydro_fmu=build_hydro_fmu(case, basis, out, ds), build_dir=out)
 
 
 # --------------------------------------------------------------------------
@@ -178,12 +179,12 @@ class _Clock:
 def cosimulation(p, structure, omega, h, n_steps, radiation, memory_time, profile=False):
     from hydroelastic.coupling import coupled_system
     from orchestrator.master import run as run_master
-    case = p["case"]
+    case = p.case
     T = 2 * math.pi / omega
     hp = dict(wave_frequency=omega, wave_amplitude=case.wave_amplitude, ramp_time=3 * T,
               radiation_model=1 if radiation == "state_space" else 0,
               memory_time=float(memory_time))
-    system = coupled_system(p["structure_fmu"], p["hydro_fmu"], step_size=h,
+    system = coupled_system(p.structure_fmu, p.hydro_fmu, step_size=h,
                             stop_time=n_steps * h, hydro_parameters=hp,
                             name=f"{case.name}_{structure}")
     clock = _Clock(n_steps)
@@ -249,7 +250,7 @@ def run_one(cfg: dict) -> dict:
     p = fmus_with_memory(case, structure, memory)
     omega = case.wave_frequency(LOL)
     h = 2 * math.pi / omega / 50
-    mono, M_mono = monolithic(case, structure, p["database"], omega, h, n_steps, radiation,
+    mono, M_mono = monolithic(case, structure, p.database, omega, h, n_steps, radiation,
                               memory)
     co, M_co, _ = cosimulation(p, structure, omega, h, n_steps, radiation, memory)
     _, _, prof = cosimulation(p, structure, omega, h, n_steps, radiation, memory, profile=True)
@@ -261,7 +262,7 @@ def run_one(cfg: dict) -> dict:
     diff = float(np.max(np.abs(M_co - M_mono)) / np.max(np.abs(M_co)))
     order = None
     if radiation == "state_space":
-        order = int(p["database"].attrs.get("ss_order", -1))
+        order = int(p.database.attrs.get("ss_order", -1))
     return dict(cfg, dt=h, monolithic=mono, cosim=co,
                 ratio_cosim_over_monolithic=co["steps_per_s"] / mono["steps_per_s"],
                 split_ms=dict(hydro=hydro, structure=struct, fmi_and_master=overhead,
@@ -296,13 +297,9 @@ def rao_sweep_timing(which: str, n_points: int = 28) -> dict:
     lambdas = list(np.linspace(0.3, 3.0, n_points))
     c0 = os.times()
     t0 = time.perf_counter()
-    if which == "runs.rao_sweep":
-        from hydroelastic.studies.runs import rao_sweep
-        rows = rao_sweep(CASE, ["modal", "fem"], lambdas, processes=2)
-    else:
-        from hydroelastic.studies import sweeps
-        rad = "state-space" if which.endswith("state_space") else "convolution"
-        rows = sweeps.rao_sweep(CASE, ["modal", "fem"], lambdas, processes=2, radiation=rad)
+    from hydroelastic.studies import sweeps
+    rad = "state-space" if which.endswith("state_space") else "convolution"
+    rows = sweeps.rao_sweep(CASE, ["modal", "fem"], lambdas, processes=2, radiation=rad)
     wall = time.perf_counter() - t0
     c1 = os.times()
     cpu = (c1.user - c0.user) + (c1.system - c0.system) + (c1.children_user - c0.children_user) \
@@ -391,7 +388,7 @@ def main(argv=None) -> int:
     for structure in args.structures.split(","):
         res["default_runs"].append(_subprocess(["--default-run", structure]))
     if not (args.quick or args.no_sweep):
-        for which in ("runs.rao_sweep", "sweeps.rao_sweep", "sweeps.rao_sweep state_space"):
+        for which in ("sweeps.rao_sweep", "sweeps.rao_sweep state_space"):
             print(f"[bench] RAO sweep {which}", file=sys.stderr, flush=True)
             res["rao_sweeps"].append(_subprocess(["--sweep", which]))
     res["loadavg_end"] = list(os.getloadavg())

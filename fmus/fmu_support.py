@@ -2,13 +2,19 @@
 
 What pythonfmu lacks and every FMU here needs:
 
-- array variables as scalars ``F[1]`` ... ``F[n]`` bound to numpy arrays;
+- the variables registered from the FMU's table of :mod:`fmus.variables`
+  (:meth:`HydroelasticSlave.register_table`): array variables as scalars
+  ``F[1]`` ... ``F[n]`` bound to numpy arrays, start values, units, and the
+  parameters' ranges, checked when initialisation ends
+  (:meth:`HydroelasticSlave.check_parameters`) and written as ``min`` /
+  ``max`` into the modelDescription (``docs/fmu-variables.md``);
 - units and a complete model structure (InitialUnknowns) in the
   modelDescription, and explicit variabilities, so that
   ``fmpy.validation.validate_fmu`` reports no problem;
-- an error contract: any exception in a callback is logged through the FMI
-  logger with its message and turned into an fmi2Error status (never a crash,
-  never NaN outputs);
+- an error contract: any exception in a callback (:class:`ModelError` for
+  the ones the FMU raises itself) is logged through the FMI logger with its
+  message and turned into an fmi2Error status (never a crash, never NaN
+  outputs);
 - full state save/restore (``fmi2GetFMUstate``) of the physics core, which
   pythonfmu does not know about (it only restores registered variables).
 
@@ -20,7 +26,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import traceback
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
 
@@ -29,17 +34,14 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real
 
-UNIT_BASE = {  # FMI 2 BaseUnit exponents
-    "m": dict(m="1"), "m/s": dict(m="1", s="-1"), "m/s2": dict(m="1", s="-2"),
-    "rad": dict(rad="1"), "rad/s": dict(rad="1", s="-1"), "rad/s2": dict(rad="1", s="-2"),
-    "N": dict(kg="1", m="1", s="-2"), "N.m": dict(kg="1", m="2", s="-2"),
-    "N/m": dict(kg="1", s="-2"), "s": dict(s="1"), "1": {},
-    "kg/m3": dict(kg="1", m="-3"), "m/s2_g": dict(m="1", s="-2"),
-}
+from .variables import BOOL, CONFIG, INT, PAR, UNIT_BASE, violation
 
 
-class FMUError(RuntimeError):
-    """A problem the FMU reports with an error status."""
+class ModelError(RuntimeError):
+    """An error raised inside an FMU: logged, and returned as an error status.
+
+    Not :class:`orchestrator.FMUError`, the master's report that an FMU
+    call failed (which carries this message from the FMU's log)."""
 
 
 class HydroelasticSlave(Fmi2Slave):
@@ -55,6 +57,9 @@ class HydroelasticSlave(Fmi2Slave):
         self._array_vr = {}          # value reference -> (array attribute, index, settable)
         self._plans = {}             # tuple of value references -> exchange plan
         self._failed = None
+        self._limits = {}            # variable name -> (min, max) of modelDescription.xml
+        self._parameters = []        # (table row, variable name, array index, unit)
+        self._context = {}
         res = Path(self.resources) if self.resources else None
         self.config = {}
         self.data = {}
@@ -65,33 +70,93 @@ class HydroelasticSlave(Fmi2Slave):
                 self.data = {k: z[k] for k in z.files}
 
     # --- variables -----------------------------------------------------------
-    def register_array(self, name, attr, n, causality, unit="1", description="",
-                       variability=None, units=None):
-        """Register ``name[1..n]`` bound to ``self.<attr>`` (a numpy array)."""
-        if variability is None:
-            variability = (Fmi2Variability.fixed if causality == Fmi2Causality.parameter
-                           else Fmi2Variability.continuous)
+    def register_table(self, table, context=None):
+        """Register the variables of a table of :mod:`fmus.variables`, in its order.
+
+        Sets each variable's attribute to its start value (a ``config:<key>``
+        start is read from config.json) and registers it: an array row
+        ``x`` of size ``n`` as the scalars ``x[1]`` ... ``x[n]`` bound to the
+        numpy array ``self.x``.  ``context`` gives the values of the context
+        names the rows use (sizes, per-element units, range ends, conditions);
+        ``dof``, ``dof/s``, ``dof/s2`` and ``dof_force`` default to the units
+        of config.json.
+        """
+        ctx = self._unit_context()
+        ctx.update(context or {})
+
+        def need(key, row):
+            if key not in ctx:
+                raise ModelError(f"{self.modelName}: variable {row.name} needs {key!r}, which "
+                                 f"the adapter does not give")
+            return ctx[key]
+
+        for row in table:
+            if row.only and not need(row.only, row):
+                continue
+            for end in (row.interval() or ())[:2]:
+                if isinstance(end, str):
+                    need(end, row)
+            start = row.start
+            if isinstance(start, str):
+                start = self.config[start[len(CONFIG):]]
+            variability = getattr(Fmi2Variability, row.variability)
+            causality = getattr(Fmi2Causality, row.causality)
+            limits = row.limits(ctx)
+            if row.size:
+                n = int(need(row.size, row))
+                units = (need(row.unit, row) if row.unit not in UNIT_BASE
+                         else [row.unit] * n)
+                setattr(self, row.name, np.array(np.broadcast_to(
+                    np.asarray(start, dtype=float), (n,))))
+                self._register_array(row, n, causality, variability, units, limits)
+                continue
+            kind = {INT: Integer, BOOL: Boolean}.get(row.type, Real)
+            setattr(self, row.name, {INT: int, BOOL: bool}.get(row.type, float)(start))
+            self.register_variable(kind(row.name, causality=causality, variability=variability,
+                                        description=row.description))
+            if row.unit is not None:
+                self._units[row.name] = row.unit
+            self._declare(row, row.name, None, row.unit, limits)
+        self._context.update(ctx)
+
+    def _register_array(self, row, n, causality, variability, units, limits):
+        attr = row.name
         settable = causality in (Fmi2Causality.input, Fmi2Causality.parameter)
         for i in range(n):
-            vname = f"{name}[{i + 1}]"
+            vname = f"{attr}[{i + 1}]"
             getter = (lambda i=i: float(getattr(self, attr)[i]))
             setter = (lambda v, i=i: getattr(self, attr).__setitem__(i, v)) if settable else None
             var = Real(vname, causality=causality, variability=variability,
-                       description=description.format(i=i + 1), getter=getter, setter=setter)
+                       description=row.description.format(i=i + 1), getter=getter,
+                       setter=setter)
             self.register_variable(var)
             self._array_vr[var.value_reference] = (attr, i, settable)
-            self._units[vname] = units[i] if units else unit
+            self._units[vname] = units[i]
+            self._declare(row, vname, i, units[i], limits)
 
-    def register_scalar(self, name, kind=Real, causality=Fmi2Causality.parameter, unit=None,
-                        description="", variability=None):
-        if variability is None:
-            variability = (Fmi2Variability.fixed if causality == Fmi2Causality.parameter
-                           else Fmi2Variability.continuous if kind is Real
-                           else Fmi2Variability.discrete)
-        self.register_variable(kind(name, causality=causality, variability=variability,
-                                    description=description))
-        if unit and kind is Real:
-            self._units[name] = unit
+    def _declare(self, row, vname, index, unit, limits):
+        if any(x is not None for x in limits):
+            self._limits[vname] = limits
+        if row.causality == PAR:
+            self._parameters.append((row, vname, index, unit))
+
+    def _unit_context(self):
+        cfg = self.config
+        if "dof_units" not in cfg:
+            return {}
+        w, f = cfg["dof_units"], cfg["dof_force_units"]
+        return {"dof": list(w), "dof/s": [u + "/s" for u in w],
+                "dof/s2": [u + "/s2" for u in w], "dof_force": list(f)}
+
+    def check_parameters(self):
+        """Raise ModelError for the first parameter out of its table range (or not finite)."""
+        for row, vname, index, unit in self._parameters:
+            value = getattr(self, row.name)
+            if index is not None:
+                value = float(value[index])
+            msg = violation(row, value, self._context, vname, unit)
+            if msg:
+                raise ModelError(msg)
 
     # --- fast exchange -------------------------------------------------------
     # pythonfmu calls get_real / set_real with the list of value references of
@@ -168,6 +233,11 @@ class HydroelasticSlave(Fmi2Slave):
             real = sv.find("Real")
             if real is not None and name in self._units:
                 real.set("unit", self._units[name])
+            typed = real if real is not None else sv.find("Integer")
+            if typed is not None and name in self._limits:
+                for attr, value in zip(("min", "max"), self._limits[name]):
+                    if value is not None:
+                        typed.set(attr, f"{value:.16g}" if real is not None else str(value))
             if sv.get("causality") in ("output", "calculatedParameter"):
                 outputs.append(idx)
                 if sv.get("initial") is None:
@@ -193,11 +263,12 @@ class HydroelasticSlave(Fmi2Slave):
 
     def exit_initialization_mode(self):
         try:
+            self.check_parameters()
             self.initialise()
         except Exception as err:  # noqa: BLE001 - every failure becomes an error status
             self._fail("exitInitializationMode", err)
             # a False return is ignored here by pythonfmu: raise for an error status
-            raise FMUError(self._failed) from None
+            raise ModelError(self._failed) from None
         return True
 
     def do_step(self, current_time, step_size):
@@ -207,7 +278,7 @@ class HydroelasticSlave(Fmi2Slave):
             return False
         try:
             if not (step_size > 0 and math.isfinite(step_size)):
-                raise FMUError(f"communication step size = {step_size} s must be > 0")
+                raise ModelError(f"communication step size = {step_size} s must be > 0")
             self.step(current_time, step_size)
         except Exception as err:  # noqa: BLE001
             return self._fail(f"doStep at t = {current_time:.6g} s", err)
@@ -245,10 +316,10 @@ class HydroelasticSlave(Fmi2Slave):
 
 
 def check_finite(name, values):
-    """Raise FMUError naming the first non-finite entry of an input array."""
+    """Raise ModelError naming the first non-finite entry of an input array."""
     values = np.asarray(values, dtype=float)
     bad = ~np.isfinite(values)
     if np.any(bad):
         i = int(np.argmax(bad))
-        raise FMUError(f"input {name}[{i + 1}] = {values[i]} is not finite")
+        raise ModelError(f"input {name}[{i + 1}] = {values[i]} is not finite")
     return values

@@ -1,6 +1,6 @@
 """Frequency-domain reference: the exact steady state of the linear coupled problem.
 
-SPEC section 5 (exp(-i omega t), Capytaine's convention):
+docs/conventions.md section 5 (exp(-i omega t), Capytaine's convention):
 
     [-omega^2 (M + A(omega)) - i omega (B(omega) + C_s) + K + C] xi = A_w X(omega)
 

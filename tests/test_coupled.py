@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from hydroelastic.case import resolve
-from hydroelastic.studies.runs import rao_table, wave_run
+from hydroelastic.studies.runs import wave_run
+from hydroelastic.studies.sweeps import rao_sweep, rao_table
 
 CASE = resolve("paper_barge")
 XS = list(CASE.x_sections)
@@ -34,6 +35,21 @@ def test_cosimulation_matches_frequency_domain(runs, structure, lol):
     assert abs(eM) < 0.01 and abs(eV) < 0.01
 
 
+#: midship VBM amplitude (N m) of the default runs (dt = T/50, Gauss-Seidel, linear
+#: extrapolation) as the project computed them before the packages were rearranged
+#: (commit 557c4c1): a move of code must not move a number
+PINNED_VBM = {("modal", 0.5): 131927999.84122524, ("modal", 1.0): 741730059.7490566,
+              ("modal", 2.0): 475834465.8965487, ("fem", 0.5): 132659650.11694784,
+              ("fem", 1.0): 742836367.5001142, ("fem", 2.0): 476307283.07208437}
+
+
+@pytest.mark.parametrize("structure", ["modal", "fem"])
+@pytest.mark.parametrize("lol", [0.5, 1.0, 2.0])
+def test_midship_vbm_is_what_it_was(runs, structure, lol):
+    got = runs[structure, lol].amplitudes["M"][MID]
+    assert got == pytest.approx(PINNED_VBM[structure, lol], rel=1e-12, abs=0)
+
+
 @pytest.mark.parametrize("lol", [0.5, 1.0, 2.0])
 def test_modal_and_fe_agree(runs, lol):
     m, f = runs["modal", lol].amplitudes["M"][MID], runs["fem", lol].amplitudes["M"][MID]
@@ -42,7 +58,6 @@ def test_modal_and_fe_agree(runs, lol):
 
 
 def test_rao_sweep_peaks_near_lambda_over_L_1():
-    from hydroelastic.studies.runs import rao_sweep
     lambdas = [0.6, 0.8, 1.0, 1.2, 1.5, 2.0]
     table = rao_table(CASE, rao_sweep(CASE, ["modal", "fem"], lambdas, processes=2))
     col = f"M_nd@{0.5:.3f}"
@@ -74,7 +89,7 @@ def test_failing_fmu_mid_run_keeps_results(tmp_path):
 
 
 def test_every_scheme_converges_to_the_frequency_domain_as_dt_halves():
-    from hydroelastic.studies.runs import convergence_table
+    from hydroelastic.studies.sweeps import convergence_table
     rows = convergence_table(CASE, "modal", 1.0, (40, 80, 160))
     print("\nscheme x dt: |VBM/VBM_fd - 1| at midship, lambda/L = 1, linear extrapolation")
     for r in rows:
@@ -92,7 +107,7 @@ def test_every_scheme_converges_to_the_frequency_domain_as_dt_halves():
 @pytest.mark.parametrize("structure", ["modal", "fem"])
 def test_issc_hull_runs_end_to_end_at_its_cuts(structure):
     """The real hull (coarse shipped databases), output sections at the 8 cuts."""
-    from hydroelastic.studies.runs import prepare
+    from hydroelastic.studies.prepare import prepare
     case = resolve("issc_6750teu")
     cuts = [c * 65.0 for c in (0.62755, 1.03755, 1.44755, 1.90455, 2.36155, 2.77155,
                                3.18155, 3.59155)]

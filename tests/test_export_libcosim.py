@@ -13,7 +13,7 @@ import pytest
 pytest.importorskip("libcosimpy")
 
 from hydroelastic import export as X# noqa: E402
-from orchestrator.system import read_ssd                  # noqa: E402
+from orchestrator.ssd import read_ssd                     # noqa: E402
 
 N_STEPS = 200
 
@@ -143,7 +143,7 @@ def test_two_hydro_fmus_of_different_cases_in_one_execution(build_dir, tmp_path)
     from hydroelastic.case import resolve
     from hydroelastic.build import build_hydro_fmu
     from hydroelastic.hydrodynamics.database import load_database
-    from hydroelastic.studies.runs import prepare
+    from hydroelastic.studies.prepare import prepare
     toml = tmp_path / "short_barge.toml"
     toml.write_text('name = "short_barge"\n'
                     'description = "shorter barge for the two-case libcosim test"\n'
@@ -152,7 +152,7 @@ def test_two_hydro_fmus_of_different_cases_in_one_execution(build_dir, tmp_path)
     case2 = resolve(str(toml))
     db2 = load_database(case2, "modal", coarse=True, progress=False)
     f2 = build_hydro_fmu(case2, "modal", tmp_path / "build", db2)
-    f1 = prepare("paper_barge", "modal", build_dir=build_dir)["hydro_fmu"]
+    f1 = prepare("paper_barge", "modal", build_dir=build_dir).hydro_fmu
     h, n = X.libcosim_step(0.25), 80
     iv = {"v[1]": 0.1, "v[3]": 0.02, "wave_frequency": 0.6, "ramp_time": 5.0}
     sig = lambda name: [f"{name}.F[{i}]" for i in range(1, 9)] + [f"{name}.eta"]

@@ -16,18 +16,19 @@ import pytest
 
 from hydroelastic.studies import lab
 from orchestrator.master import _IQNILSRelaxation
-from orchestrator.system import Scheme, read_ssd, write_ssd
+from orchestrator.ssd import read_ssd, write_ssd
+from orchestrator.system import Scheme
 
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
-    from hydroelastic.studies.runs import prepare
+    from hydroelastic.studies.prepare import prepare
     return prepare("paper_barge", "modal", tmp_path_factory.mktemp("lab_fmus"))
 
 
 @pytest.fixture(scope="module")
 def period(fmus):
-    return 2 * math.pi / fmus["case"].wave_frequency(1.0)
+    return 2 * math.pi / fmus.case.wave_frequency(1.0)
 
 
 # --------------------------------------------------------------------------
@@ -109,17 +110,17 @@ def test_scheme_iqn_fields_validate_and_round_trip_the_ssd(tmp_path):
 # the real FMUs
 # --------------------------------------------------------------------------
 def test_mass_ratios_of_the_paper_barge(fmus):
-    r = lab.mass_ratios(fmus["case"], "modal", fmus["database"])
+    r = lab.mass_ratios(fmus.case, "modal", fmus.database)
     print(f"\nA_inf/M: heave {r['heave']:.3f}, elastic_1 {r['elastic_1']:.3f}, largest "
           f"eigenvalue {r['max']:.3f}")
     assert 3.0 < r["heave"] < 3.4 and 2.3 < r["elastic_1"] < 2.7 and r["max"] >= r["heave"]
-    r3 = lab.mass_ratios(fmus["case"], "modal", fmus["database"], scale=3.0)
+    r3 = lab.mass_ratios(fmus.case, "modal", fmus.database, scale=3.0)
     assert r3["heave"] == pytest.approx(3 * r["heave"])
-    rm = lab.mass_ratios(fmus["case"], "modal", fmus["database"], scale=2.0, ratio_by="mass")
+    rm = lab.mass_ratios(fmus.case, "modal", fmus.database, scale=2.0, ratio_by="mass")
     assert rm["heave"] == pytest.approx(r["heave"] / 2)
     scales = lab.DEFAULT_SCALES
-    lo = lab.mass_ratios(fmus["case"], "modal", fmus["database"], scale=min(scales))
-    hi = lab.mass_ratios(fmus["case"], "modal", fmus["database"], scale=max(scales))
+    lo = lab.mass_ratios(fmus.case, "modal", fmus.database, scale=min(scales))
+    hi = lab.mass_ratios(fmus.case, "modal", fmus.database, scale=max(scales))
     assert lo["heave"] < 0.11 and lo["elastic_1"] < 0.11      # the grid spans 0.1 ... 10
     assert hi["heave"] > 9 and hi["elastic_1"] > 7
 
@@ -131,14 +132,14 @@ def test_hydro_side_explicit_threshold_is_where_the_analysis_puts_it(fmus, perio
     within 20 % of the single-dof prediction m_a/m = r_c (r_c = 1/3 linear, 1 hold)
     with m_a/m the largest eigenvalue of M^-1 A_inf, and within 5 % of the linear
     analysis of the full system."""
-    case, db = fmus["case"], fmus["database"]
+    case, db = fmus.case, fmus.database
     steps, periods = lab.FINE_STEPS, 6
     sch = lab.lab_scheme(scheme)
     mu = lab.mass_ratios(case, "modal", db)["max"]
     r_c = lab.sdof_critical_ratio(sch)
     predicted = lab.predicted_threshold(case, "modal", db, sch, period / steps,
                                         n_steps=steps * periods)
-    m = lab.measure_threshold(fmus["structure_fmu"], fmus["hydro_fmu"], case, scheme=scheme,
+    m = lab.measure_threshold(fmus.structure_fmu, fmus.hydro_fmu, case, scheme=scheme,
                               steps_per_period=steps, guess=predicted, periods=periods)
     measured = m["threshold"] * mu
     print(f"\n{scheme} T/{steps}: critical m_a/m single dof {r_c:.4f}, linear analysis "
@@ -155,12 +156,12 @@ def test_hydro_side_explicit_threshold_is_where_the_analysis_puts_it(fmus, perio
 def test_iterative_schemes_at_the_highest_mass_ratio(fmus, period):
     """Hydro-side A_inf at heave ratio 9.6 (scale 3): IQN-ILS and Aitken stay stable,
     IQN-ILS reaches the frequency-domain VBM within 1 % and needs fewer iterations."""
-    case, db = fmus["case"], fmus["database"]
+    case, db = fmus.case, fmus.database
     scale, steps = max(lab.DEFAULT_SCALES), 300
     ref = lab.reference_vbm(case, "modal", db, case.wave_frequency(1.0), "hydro", scale)
-    full = lab.run_cell(fmus["structure_fmu"], fmus["hydro_fmu"], case, variant="hydro",
+    full = lab.run_cell(fmus.structure_fmu, fmus.hydro_fmu, case, variant="hydro",
                         scheme="iqn-ils", steps_per_period=steps, scale=scale, reference=ref)
-    short = {name: lab.run_cell(fmus["structure_fmu"], fmus["hydro_fmu"], case, variant="hydro",
+    short = {name: lab.run_cell(fmus.structure_fmu, fmus.hydro_fmu, case, variant="hydro",
                                 scheme=name, steps_per_period=steps, scale=scale, periods=2)
              for name in ("iqn-ils", "aitken")}
     print(f"\nhydro side, heave ratio {3 * 3.2078:.2f}, T/{steps}: IQN-ILS VBM error "
@@ -179,26 +180,26 @@ def test_iterative_schemes_at_the_highest_mass_ratio(fmus, period):
 
 
 def test_structure_side_added_mass_is_stable_over_the_whole_grid(fmus, period):
-    case = fmus["case"]
+    case = fmus.case
     unstable = []
     for scheme in ("gs-linear", "gs-hold"):
         for steps in (lab.DEFAULT_STEPS if scheme == "gs-linear" else (50,)):
             for scale in lab.DEFAULT_SCALES:
-                r = lab.run_cell(fmus["structure_fmu"], fmus["hydro_fmu"], case,
+                r = lab.run_cell(fmus.structure_fmu, fmus.hydro_fmu, case,
                                  variant="structure", scheme=scheme, steps_per_period=steps,
                                  scale=scale)
                 if r["status"] != "stable":
                     unstable.append((scheme, steps, scale, r["t_diverged"]))
     assert not unstable
     # no instantaneous coupling term is left on the hydro side
-    assert lab.predicted_rho(case, "modal", fmus["database"], "structure",
+    assert lab.predicted_rho(case, "modal", fmus.database, "structure",
                              lab.lab_scheme("gs-linear"), period / 25, 3.0) <= 1 + 1e-9
 
 
 def test_observed_order_of_hold_and_linear_extrapolation(fmus):
-    case, db = fmus["case"], fmus["database"]
+    case, db = fmus.case, fmus.database
     ref = lab.reference_vbm(case, "modal", db, case.wave_frequency(1.0), "structure", 1.0)
-    rows = [lab.run_cell(fmus["structure_fmu"], fmus["hydro_fmu"], case, variant="structure",
+    rows = [lab.run_cell(fmus.structure_fmu, fmus.hydro_fmu, case, variant="structure",
                          scheme=s, steps_per_period=n, scale=1.0, reference=ref)
             for s in ("gs-hold", "gs-linear") for n in (25, 50, 100)]
     orders = {o["scheme"]: o for o in lab.observed_orders(rows, schemes=("gs-hold", "gs-linear"))}
@@ -210,12 +211,12 @@ def test_observed_order_of_hold_and_linear_extrapolation(fmus):
 
 
 def test_a_diverged_cell_is_recorded_also_for_an_fmu_error(fmus, monkeypatch):
-    case = fmus["case"]
-    r = lab.run_cell(fmus["structure_fmu"], fmus["hydro_fmu"], case, variant="hydro",
+    case = fmus.case
+    r = lab.run_cell(fmus.structure_fmu, fmus.hydro_fmu, case, variant="hydro",
                      scheme="gs-linear", steps_per_period=25, scale=3.0)
     assert r["status"] == "diverged" and 0 < r["t_diverged"] < 30
-    monkeypatch.setattr(lab, "DEFLECTION_LIMIT", 0.05)     # bites once the waves build up
-    r = lab.run_cell(fmus["structure_fmu"], fmus["hydro_fmu"], case, variant="structure",
+    monkeypatch.setattr(lab.settings, "DEFLECTION_LIMIT", 0.05)     # bites once the waves build up
+    r = lab.run_cell(fmus.structure_fmu, fmus.hydro_fmu, case, variant="structure",
                      scheme="gs-linear", steps_per_period=25, scale=1.0)
     assert r["status"] == "diverged" and "deflection_limit" in r["failure"]
     assert r["t_diverged"] > 0 and math.isnan(r["vbm_error"])
@@ -223,7 +224,7 @@ def test_a_diverged_cell_is_recorded_also_for_an_fmu_error(fmus, monkeypatch):
 
 def test_coupling_study_command_writes_csv_heat_maps_and_verdict(fmus, tmp_path, capsys):
     from hydroelastic.cli import main
-    build = str(fmus["structure_fmu"].parent)
+    build = str(fmus.structure_fmu.parent)
     out = tmp_path / "study"
     rc = main(["coupling-study", "--out", str(out), "--build-dir", build,
                "--schemes", "gs-linear,iqn-ils", "--steps", "25", "--scales", "0.06,3",

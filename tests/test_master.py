@@ -41,9 +41,9 @@ import xarray as xr
 
 from orchestrator.master import (END_WEIGHTS, FOLLOWER_MEAN_WEIGHTS, MEAN_WEIGHTS,
                                  DivergenceError, FMUError, run, write_results)
+from orchestrator.ssd import read_ssd, write_ssd
 from orchestrator.system import (Component, Connection, Scheme, System,
-                                 SystemDescriptionError, connect_arrays, read_ssd,
-                                 write_ssd)
+                                 SystemDescriptionError, connect_arrays)
 
 pythonfmu = pytest.importorskip("pythonfmu")
 
@@ -337,7 +337,7 @@ def test_recording_glob_default_every_and_attributes(toy_fmus):
 
 def test_units_come_from_the_variable_or_its_declared_type():
     from types import SimpleNamespace as NS
-    from orchestrator.master import _unit_of
+    from orchestrator.variables import unit_of as _unit_of
     assert _unit_of(NS(unit="m", declaredType=None)) == "m"
     assert _unit_of(NS(unit=None, declaredType=NS(unit="N"))) == "N"
     assert _unit_of(NS(unit=None, declaredType=None)) is None

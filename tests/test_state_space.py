@@ -93,7 +93,8 @@ def test_state_round_trip_and_hydro_model(modal_db):
 def test_rao_state_space_matches_convolution():
     """Co-simulation through the FMUs, midship VBM, paper_barge modal."""
     from hydroelastic.case import resolve
-    from hydroelastic.studies.runs import prepare, wave_run
+    from hydroelastic.studies.prepare import prepare
+    from hydroelastic.studies.runs import wave_run
     case = resolve("paper_barge")
     mid = list(case.x_sections).index(case.length / 2)
     p = prepare(case, "modal")

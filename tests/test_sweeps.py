@@ -1,44 +1,46 @@
-"""hydroelastic/studies/sweeps.py: RAO sweep and sea states, local pool vs dask.distributed."""
+"""RAO sweep and sea states on the one pool: local processes vs dask.distributed."""
 import numpy as np
 import pytest
 
-from hydroelastic.studies import sweeps
+from hydroelastic.studies import sea_states, sweeps
 
 SCATTER = "Hs,Tp,heading_deg,duration_s,seed\n3.0,10.0,180,200,1\n2.0,11.0,180,200,2\n"
 
 
 def test_turning_points():
     y = np.array([0.0, 1.0, 2.0, 2.0, 1.0, -1.0, -1.0, 0.5, 3.0, 2.0])
-    assert sweeps.turning_points(y).tolist() == [0, 3, 6, 8, 9]
+    assert sea_states.turning_points(y).tolist() == [0, 3, 6, 8, 9]
 
 
-def test_rao_rows_equal_runs_rao_sweep():
-    from hydroelastic.studies.runs import rao_sweep
-    a = rao_sweep("paper_barge", ["modal"], [1.0], processes=1)
-    b = sweeps.rao_sweep("paper_barge", ["modal"], [1.0], processes=1)
-    for x, y in zip(a, b):
-        assert x["amplitudes"] == y["amplitudes"]
-        assert x["reference"] == y["reference"]
-        assert (x["omega"], x["step_size"], x["settled"]) == (y["omega"], y["step_size"],
-                                                            y["settled"])
+def test_rao_rows_equal_single_runs_on_the_pool():
+    """A sweep point (two worker processes) is the single run of the same wave, bit for bit."""
+    from hydroelastic.studies.runs import wave_run
+    rows = sweeps.rao_sweep("paper_barge", ["modal"], [0.8, 1.0], processes=2)
+    for lol, row in zip((0.8, 1.0), rows):
+        r = wave_run("paper_barge", "modal", lol)
+        assert row["lambda_over_L"] == lol
+        assert row["amplitudes"] == {k: v.tolist() for k, v in r.amplitudes.items()}
+        assert row["reference"] == {k: v.tolist() for k, v in r.reference.items()}
+        assert (row["omega"], row["step_size"], row["settled"]) == (r.omega, r.step_size,
+                                                                  r.settled)
 
 
 def test_read_scatter_errors(tmp_path):
     f = tmp_path / "bad.csv"
     f.write_text("Hs,Tp\n1,2\n")
     with pytest.raises(ValueError, match="heading_deg"):
-        sweeps.read_scatter(f)
+        sea_states.read_scatter(f)
 
 
 def test_sea_states_on_dask_equal_local(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     scatter = tmp_path / "scatter.csv"
     scatter.write_text(SCATTER)
-    local = sweeps.sea_states("paper_barge", scatter, processes=1, out_dir=tmp_path / "local")
+    local = sea_states.sea_states("paper_barge", scatter, processes=1, out_dir=tmp_path / "local")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
         # the address, as `--scheduler tcp://...` gives it
-        remote = sweeps.sea_states("paper_barge", scatter, scheduler=cluster.scheduler_address,
+        remote = sea_states.sea_states("paper_barge", scatter, scheduler=cluster.scheduler_address,
                                    out_dir=tmp_path / "dask")
     assert len(local) == len(remote) == 2
     for a, b in zip(local, remote):

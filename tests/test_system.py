@@ -12,9 +12,10 @@ from pathlib import Path
 import fmpy
 import pytest
 
-from orchestrator.system import (NS, Component, Connection, Scheme, System,
+from orchestrator.ssd import NS, read_ssd, write_ssd
+from orchestrator.system import (Component, Connection, Scheme, System,
                                  SystemDescriptionError, connect_arrays,
-                                 match_variables, read_ssd, write_ssd)
+                                 match_variables)
 
 etree = pytest.importorskip("lxml.etree")
 SCHEMA_DIR = Path(fmpy.__file__).parent / "ssp" / "schema"

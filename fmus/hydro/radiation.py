@@ -1,6 +1,6 @@
 """Radiation memory force by convolution, and the hydrodynamic model of the Hydro FMU.
 
-Cummins' memory term (SPEC section 4):
+Cummins' memory term (docs/conventions.md section 4):
 
     F_mem(t) = - int_0^T_mem K(tau) v(t - tau) d tau,
 

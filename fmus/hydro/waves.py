@@ -10,7 +10,7 @@ see :mod:`hydroelastic.hydrodynamics.bem`):
     F_exc(t)   = r(t) Re{ sum_k a_k X(omega_k, beta) e^{-i (omega_k t + phase_k)} },
 
 so that for head seas eta(x, t) = sum_k a_k cos(omega_k t + k_k (x - L/2) + phase_k)
-(SPEC section 2).  r(t) is a half-cosine start ramp, r = (1 - cos(pi t / T_r)) / 2
+(docs/conventions.md section 2).  r(t) is a half-cosine start ramp, r = (1 - cos(pi t / T_r)) / 2
 for 0 <= t < T_r, 1 afterwards (0 before t = 0).  X is interpolated linearly in
 its real and imaginary parts between the database frequencies; a component
 outside the database range raises :class:`WaveError` (no extrapolation).

@@ -1,6 +1,6 @@
 """Interface bases: the vertical displacement fields phi_i(x) shared by structure and hydro.
 
-SPEC section 4: the structure and the hydrodynamics exchange generalised
+docs/conventions.md section 4: the structure and the hydrodynamics exchange generalised
 velocities v_i and forces F_i on a set of n fields phi_i(x):
 
 - ``modal``: rigid heave (1), rigid pitch (x - x_G) and the elastic dry modes

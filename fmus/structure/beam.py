@@ -1,6 +1,6 @@
 """Beam properties along the hull: m(x), EI(x), waterline breadth b(x), k_f = rho g b.
 
-The structural model of SPEC section 3 (paper eq. 1):
+The structural model of docs/conventions.md section 3 (paper eq. 1):
 
     d2/dx2 (EI w'') + m(x) d2w/dt2 + k_f(x) w = f(x, t),   k_f = rho g b(x).
 
@@ -171,7 +171,7 @@ class Beam:
         """Generalised mass, stiffness and hydrostatic matrices of a mode set.
 
         M_mn = int m W_m W_n dx, K_mn = int EI W_m'' W_n'' dx,
-        C_mn = int k_f W_m W_n dx (SPEC section 3).
+        C_mn = int k_f W_m W_n dx (docs/conventions.md section 3).
         """
         x, w = self.quadrature()
         W = modes(x)

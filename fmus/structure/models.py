@@ -5,12 +5,12 @@ Both solve, in their own coordinates,
     (M + A_inf) q'' + C_s q' + (K + C_h) q = T^T F(t)
 
 with the optional infinite-frequency added mass A_inf and hydrostatic
-restoring C_h on the structure side (SPEC section 4), and exchange v = T q',
+restoring C_h on the structure side (docs/conventions.md section 4), and exchange v = T q',
 F with the hydrodynamics through an interface basis (T maps internal
 coordinates to interface dofs).
 
 - :class:`ModalStructure`: q = dry modal amplitudes (heave, pitch, elastic).
-  The coupled system is diagonalised once ("wet modes", SPEC section 3) and
+  The coupled system is diagonalised once ("wet modes", docs/conventions.md section 3) and
   every wet mode is stepped with the exact Duhamel recurrence (paper eq. 7).
   Elastic wet modes carry the modal damping ratio, rigid-like ones none.
   Section loads by the deformation method, M = EI w'', V = (EI w'')'.
@@ -19,7 +19,7 @@ coordinates to interface dofs).
   (M_el is M without its rigid-body part, so heave and pitch get no
   structural damping, as in the modal model), with a0, a1 chosen so that the
   first two elastic wet modes have exactly the modal ratio.  Section loads by
-  equilibrium of the free body aft of the section (SPEC section 3):
+  equilibrium of the free body aft of the section (docs/conventions.md section 3):
   V(x_s) = int_{x_aft}^{x_s} q dx, M(x_s) = int (x_s - x) q dx with
   q = f - m (w'' _tt + a0 w_el,t) - k_f w, f the interface loads.
 

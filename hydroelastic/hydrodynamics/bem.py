@@ -1,6 +1,6 @@
 """Capytaine solve of the radiation and diffraction problems of an interface basis.
 
-Generalised modes (SPEC section 4).  Each interface field phi_i(x) is a
+Generalised modes (docs/conventions.md section 4).  Each interface field phi_i(x) is a
 vertical displacement field; on the panel of centre (x_c, y_c, z_c) its dof
 vector is (0, 0, phi_i(x_c)).  Capytaine's generalised forces are then
 
@@ -16,7 +16,7 @@ Phase convention.  Capytaine works with exp(-i omega t): a complex amplitude
 X stands for the real signal Re{X e^{-i omega t}}.  Its incident wave of
 unit amplitude, direction beta, has the elevation
 eta(x, y) = exp(i k (x cos beta + y sin beta)), so its crest is at the mesh
-origin at t = 0.  The project's convention (SPEC section 2) puts the phase
+origin at t = 0.  The project's convention (docs/conventions.md section 2) puts the phase
 reference at midship, x_ref = case.length / 2 in the case frame (the middle
 of the barge; for a mesh hull Lpp / 2 from the AP, the naval midship
 section): eta_mid(t) = Re{A e^{-i omega t}} = A cos(omega t).  The stored
@@ -30,7 +30,7 @@ regular wave of amplitude A is F(t) = Re{A X_mid e^{-i omega t}}, and for
 head seas (beta = pi, waves travelling towards -x)
 eta(x, t) = A cos(omega t + k (x - x_ref)).
 
-Hydrostatic stiffness of the generalised modes (SPEC section 3):
+Hydrostatic stiffness of the generalised modes (docs/conventions.md section 3):
 
     C_ij = rho g iint_WP phi_i phi_j dA = rho g int b(x) phi_i(x) phi_j(x) dx,
 

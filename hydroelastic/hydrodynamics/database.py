@@ -1,6 +1,6 @@
 """Hydrodynamic databases: one NetCDF file per (case, interface basis).
 
-A database (SPEC section 4) is an :class:`xarray.Dataset` in Capytaine's own
+A database (docs/conventions.md section 4) is an :class:`xarray.Dataset` in Capytaine's own
 layout (``cpt.assemble_dataset``: ``added_mass``, ``radiation_damping``
 (omega, influenced_dof, radiating_dof), ``excitation_force``,
 ``Froude_Krylov_force``, ``diffraction_force`` (omega, wave_direction,

@@ -1,6 +1,6 @@
 """Sectional properties of the immersed hull: waterline breadth b(x), area A(x), volume.
 
-The beam model (SPEC section 3) needs the waterline breadth b(x) (for the
+The beam model (docs/conventions.md section 3) needs the waterline breadth b(x) (for the
 hydrostatic foundation k_f = rho g b) and, for a "displacement" mass, the
 immersed sectional area A(x).  For a mesh hull both come from exact plane
 cuts of the immersed, triangulated panel mesh:

@@ -1,6 +1,6 @@
 """Radiation impulse response functions and Ogilvie's relations.
 
-Cummins' retardation function (SPEC section 4):
+Cummins' retardation function (docs/conventions.md section 4):
 
     K(t) = (2 / pi) int_0^inf B(omega) cos(omega t) d omega,
 

@@ -1,6 +1,6 @@
 """Panel meshes of the immersed hull for the BEM, with an interior lid.
 
-Two sources (SPEC section 7):
+Two sources (the case keys of docs/cases.md):
 
 - a case without a mesh file: the parametric rectangular barge L x B x T,
   x from 0 (aft) to L, z = 0 at the waterline, panels of about ``panel_size``

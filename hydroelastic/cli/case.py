@@ -1,0 +1,94 @@
+"""Commands on a case itself: ``modes``, ``build``, ``database``."""
+from __future__ import annotations
+
+import math
+import time
+
+from .common import add_case, add_structure, write_csv
+
+
+def cmd_modes(args) -> int:
+    """Dry natural frequencies: modal (analytic or FE-derived) vs FE, side by side."""
+    from fmus.structure.fem import BeamFE
+    from fmus.structure.modes import dry_frequency
+
+    from ..case import resolve
+    from ..structure import beam_from_case
+    case = resolve(args.case)
+    beam = beam_from_case(case)
+    n = args.n_modes
+    fe = BeamFE(beam, args.elements or case.n_elements)
+    w_fe, _ = fe.dry_modes(n)
+    uni = beam.uniform_values()
+    if uni is not None:
+        m, EI = uni
+        w_mod = [dry_frequency(k, EI, m, beam.length) for k in range(1, n + 1)]
+        label = "analytic"
+    else:
+        w_mod, _ = BeamFE(beam, max(160, 4 * fe.n_elements)).dry_modes(n)
+        label = "FE-fine"
+    rows = []
+    print(f"case {case.name}: dry natural frequencies, {fe.n_elements} FE elements "
+          f"vs {label} modes")
+    print(f"{'mode':>4} {label + ' rad/s':>14} {'Hz':>9} {'FE rad/s':>12} {'Hz':>9} "
+          f"{'rel. diff':>10}")
+    for k in range(n):
+        wm, wf = float(w_mod[k]), float(w_fe[k])
+        rel = wf / wm - 1
+        rows.append(dict(mode=k + 1, omega_modal=wm, f_modal=wm / (2 * math.pi),
+                         omega_fem=wf, f_fem=wf / (2 * math.pi), rel_diff=rel))
+        print(f"{k + 1:>4} {wm:14.5f} {wm / (2 * math.pi):9.4f} {wf:12.5f} "
+              f"{wf / (2 * math.pi):9.4f} {rel:10.2e}")
+    if args.out:
+        print(f"wrote {write_csv(args.out, rows)}")
+    return 0
+
+
+def cmd_build(args) -> int:
+    """Build the FMUs of a case."""
+    from ..build import build_all
+    from ..case import structures
+    t0 = time.perf_counter()
+    built = build_all(args.case, args.out, structures(args.structure),
+                      with_hydro=not args.no_hydro, force=args.force)
+    for name, path in built.items():
+        print(f"{name:18s} {path}")
+    print(f"done in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def cmd_database(args) -> int:
+    """Build (or load) a hydrodynamic database and print its summary."""
+    from ..case import resolve
+    from ..hydrodynamics.database import load_database, save_database, summary
+    case = resolve(args.case)
+    t0 = time.perf_counter()
+    ds = load_database(case, args.basis, progress=True)
+    print(summary(ds))
+    print(f"(loaded or built in {time.perf_counter() - t0:.1f} s)")
+    if args.out:
+        print(f"wrote {save_database(ds, args.out)}")
+    return 0
+
+
+def register(sub) -> None:
+    s = sub.add_parser("modes", help="dry natural frequencies, modal vs FE")
+    add_case(s)
+    s.add_argument("--n-modes", type=int, default=6)
+    s.add_argument("--elements", type=int, default=None, help="FE elements (default: case)")
+    s.add_argument("--out", default=None, help="CSV file to write")
+    s.set_defaults(func=cmd_modes)
+
+    s = sub.add_parser("database", help="build or load a hydrodynamic database")
+    add_case(s)
+    s.add_argument("--basis", choices=["modal", "stations"], default="modal")
+    s.add_argument("--out", default=None, help="NetCDF file to write")
+    s.set_defaults(func=cmd_database)
+
+    s = sub.add_parser("build", help="build the FMUs of a case")
+    add_case(s)
+    s.add_argument("--out", default=None, help="build folder (default build/<case>)")
+    add_structure(s)
+    s.add_argument("--no-hydro", action="store_true")
+    s.add_argument("--force", action="store_true")
+    s.set_defaults(func=cmd_build)

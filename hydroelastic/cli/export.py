@@ -1,0 +1,140 @@
+"""The commands ``export-system``, ``cosim``, ``cross-check`` and ``fmu-table``.
+
+``export-system`` writes a case's coupled system as an SSP package and/or an
+OSP-IS folder (:func:`hydroelastic.export.export_system`); ``cosim`` runs an
+exported system in libcosim and optionally compares it with the
+orchestrator's Jacobi/hold run and fmpy's SSP runner
+(:mod:`orchestrator.cosim`); ``cross-check`` writes the FMI Cross-Check
+artefacts of a case's FMUs and re-simulates them with fmpy; ``fmu-table``
+prints the variables/units tables of a case's FMUs.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from orchestrator.cosim import compare, run_fmpy_ssp, run_jacobi, run_libcosim
+from orchestrator.crosscheck import check_cross_check, write_xc_csv
+from orchestrator.export import OSP_FILE, Exported
+from orchestrator.variables import fmu_table, variable_problems
+
+from ..export import COMPARED_SIGNALS, cross_check, default_fmus, export_system
+from .common import add_case
+
+
+def _print_comparison(label, c):
+    print(f"{label}: {c['steps']} steps, max relative difference {c['max_rel']:.3e} "
+          f"({c['signal']}), {c['not_identical']} values not bit-identical, "
+          f"time grid difference {c['max_time_diff']:.1e} s")
+
+
+def cmd_export_system(args) -> int:
+    """Write the SSP package and/or the OSP-IS folder of a case's coupled system."""
+    w = export_system(args.case, args.structure, args.format, args.out,
+                      lambda_over_L=args.lambda_over_L, dt=args.dt, t_end=args.t_end,
+                      build_dir=args.build_dir)
+    s = w["system"]
+    print(f"{s.name}: {s.n_steps} steps of {s.step_size!r} s, Jacobi/hold, structure "
+          f"force_interpolation = 0")
+    for k in ("ssp", "osp"):
+        if k in w:
+            print(f"wrote {w[k]}")
+    return 0
+
+
+def cmd_cosim(args) -> int:
+    """Run an exported system in libcosim; optionally compare with the orchestrator."""
+    signals = args.signals.split(",") if args.signals else list(COMPARED_SIGNALS)
+    r = run_libcosim(args.system, signals, n_steps=args.steps, loader=args.loader)
+    n = len(r["time"])
+    loader = args.loader
+    if loader == "auto":
+        p = Path(args.system)
+        loader = "osp" if (p / OSP_FILE).is_file() or p.name == OSP_FILE else "ssp"
+    print(f"libcosim ({loader} loader): {n} steps to t = {r['time'][-1]:.6g} s")
+    if args.out:
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        names = [k for k in r if k != "time"]
+        write_xc_csv(out, r["time"], names, [r[k] for k in names])
+        print(f"wrote {out}")
+    code = 0
+    if args.compare:
+        with Exported(args.system) as e:
+            ref = run_jacobi(e.system, signals, n_steps=n)
+        c = compare(r, ref)
+        _print_comparison("libcosim vs orchestrator Jacobi/hold", c)
+        code = 0 if c["max_rel"] <= 1e-9 else 1
+        if Path(args.system).suffix.lower() == ".ssp":
+            c2 = compare(run_fmpy_ssp(args.system, signals, n_steps=n), ref)
+            _print_comparison("fmpy SSP runner vs orchestrator Jacobi/hold", c2)
+            code = code or (0 if c2["max_rel"] <= 1e-9 else 1)
+    return code
+
+
+def cmd_cross_check(args) -> int:
+    """FMI Cross-Check artefacts of a case's FMUs, re-simulated with fmpy as a check."""
+    written = cross_check(args.out, args.case, n_steps=args.steps, build_dir=args.build_dir)
+    code = 0
+    for model, d in written.items():
+        c = check_cross_check(d)
+        print(f"{model:15s} {d}  fmpy.simulate_fmu vs _ref.csv: max rel {c['max_rel']:.2e} "
+              f"({c['signal']}), {c['rows']} rows")
+        probs = variable_problems(d / f"{model}.fmu")
+        for p in probs:
+            print(f"  problem: {p}")
+        code = code or (0 if c["ok"] and not probs else 1)
+    return code
+
+
+def cmd_fmu_table(args) -> int:
+    """Variables/units tables of a case's FMUs (markdown), from their modelDescriptions."""
+    text = fmu_table(default_fmus(args.case, args.build_dir))
+    if args.out:
+        Path(args.out).write_text(text)
+        print(f"wrote {args.out}")
+    else:
+        print(text)
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add ``export-system``, ``cosim``, ``cross-check`` and ``fmu-table`` to the CLI."""
+    s = subparsers.add_parser("export-system", help="write the coupled system as an SSP "
+                              "package and/or an OSP-IS folder (libcosim)")
+    add_case(s)
+    s.add_argument("--structure", choices=["modal", "fem"], default="modal")
+    s.add_argument("--format", choices=["ssp", "osp", "both"], default="both")
+    s.add_argument("--out", default="results/export")
+    s.add_argument("--lambda-over-L", type=float, default=1.0)
+    s.add_argument("--dt", type=float, default=None,
+                   help="step (s), default T/50; rounded to a multiple of 2**-9 s")
+    s.add_argument("--t-end", type=float, default=None, help="run length (s), default 40 T")
+    s.add_argument("--build-dir", default=None, help="FMU build folder (default build/<case>)")
+    s.set_defaults(func=cmd_export_system)
+
+    s = subparsers.add_parser("cosim", help="run an exported system in libcosim (DNV OSP)")
+    s.add_argument("--system", required=True,
+                   help=".ssp, or a folder with OspSystemStructure.xml / SystemStructure.ssd")
+    s.add_argument("--loader", choices=["auto", "osp", "ssp"], default="auto")
+    s.add_argument("--steps", type=int, default=None, help="default: the whole experiment")
+    s.add_argument("--signals", default=None,
+                   help="comma-separated component.variable globs (default structure.M[*], "
+                        "hydro.F[*])")
+    s.add_argument("--out", default=None, help="CSV of the recorded signals")
+    s.add_argument("--compare", action="store_true",
+                   help="also run the orchestrator's Jacobi/hold (and fmpy's SSP runner "
+                        "for a .ssp) and print the differences")
+    s.set_defaults(func=cmd_cosim)
+
+    s = subparsers.add_parser("cross-check", help="FMI Cross-Check artefacts of a case's FMUs")
+    add_case(s)
+    s.add_argument("--out", default="results/cross-check")
+    s.add_argument("--steps", type=int, default=200)
+    s.add_argument("--build-dir", default=None)
+    s.set_defaults(func=cmd_cross_check)
+
+    s = subparsers.add_parser("fmu-table", help="variables/units table of a case's FMUs")
+    add_case(s)
+    s.add_argument("--out", default=None, help="markdown file (default: print)")
+    s.add_argument("--build-dir", default=None)
+    s.set_defaults(func=cmd_fmu_table)

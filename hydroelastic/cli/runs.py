@@ -1,0 +1,191 @@
+"""Regular-wave commands: ``run``, ``reference``, ``convergence`` and the main job ``demo``."""
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+from ..schemes import DEFAULT_SCHEME, RUN_SCHEMES
+from .common import Bar, add_case, add_structure, lambdas, write_csv
+
+EXTRAPOLATIONS = ["hold", "linear", "quadratic"]
+
+
+def _run_figures(case, runs, out, tag):
+    from .. import plots
+    sc = case.scales()
+    j, jq = case.midship_section, case.section_index(case.length / 4)
+    files = [
+        plots.time_signal_figure(runs, f"structure.M[{j + 1}]", sc["M"], r"VBM / $\rho g A L^2 B$",
+                                 f"{case.name}: midship VBM, {tag}", out / "fig6_vbm_time.png"),
+        plots.distribution_figure(runs, "M", sc["M"], case.length, r"VBM / $\rho g A L^2 B$",
+                                  f"{case.name}: VBM amplitude along the hull, {tag}",
+                                  out / "fig7_vbm_along.png"),
+        plots.time_signal_figure(runs, f"structure.V[{jq + 1}]", sc["V"], r"VSF / $\rho g A L B$",
+                                 f"{case.name}: VSF at x = L/4, {tag}", out / "fig9_vsf_time.png"),
+        plots.distribution_figure(runs, "V", sc["V"], case.length, r"VSF / $\rho g A L B$",
+                                  f"{case.name}: VSF amplitude along the hull, {tag}",
+                                  out / "fig10_vsf_along.png")]
+    return files, j, jq
+
+
+def cmd_run(args) -> int:
+    """One regular-wave co-simulation: signals, distributions, CSV + NetCDF + PNG."""
+    from ..case import resolve, structures
+    from ..schemes import scheme
+    from ..studies.prepare import prepare
+    from ..studies.runs import wave_run
+    case = resolve(args.case)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = []
+    for kind in structures(args.structure):
+        p = prepare(case, kind, coarse=getattr(args, "coarse", False))
+        bar = Bar(f"{kind} lambda/L={args.lambda_over_L}")
+        periods = {} if args.t_end is None else dict(
+            periods=args.t_end * case.wave_frequency(args.lambda_over_L) / (2 * math.pi))
+        try:
+            r = wave_run(case, kind, args.lambda_over_L, dt=args.dt, prepared=p, out_dir=out,
+                         progress=bar, scheme=scheme(args.scheme,
+                                                     extrapolation=args.extrapolation),
+                         **periods)
+        finally:
+            bar.close()
+        runs.append(r)
+    sc = case.scales()
+    rows = []
+    for r in runs:
+        for j, x in enumerate(r.x_section):
+            rows.append(dict(structure=r.structure, x=x, x_over_L=x / case.length,
+                             M=r.amplitudes["M"][j], M_fd=r.reference["M"][j],
+                             V=r.amplitudes["V"][j], V_fd=r.reference["V"][j],
+                             M_nd=r.amplitudes["M"][j] / sc["M"],
+                             V_nd=r.amplitudes["V"][j] / sc["V"]))
+    write_csv(out / "amplitudes.csv", rows)
+    files, j, jq = _run_figures(case, runs, out, f"lambda/L = {args.lambda_over_L:g}")
+    print(f"{case.name}, lambda/L = {args.lambda_over_L:g}, omega = "
+          f"{runs[0].omega:.4f} rad/s, dt = {runs[0].step_size:.4g} s, scheme {args.scheme}")
+    print(f"{'structure':>9} {'M mid (N m)':>13} {'FD':>13} {'err':>9} {'V L/4 (N)':>12} "
+          f"{'FD':>12} {'err':>9}")
+    for r in runs:
+        print(f"{r.structure:>9} {r.amplitudes['M'][j]:13.5e} {r.reference['M'][j]:13.5e} "
+              f"{r.error('M', j):9.2e} {r.amplitudes['V'][jq]:12.5e} {r.reference['V'][jq]:12.5e} "
+              f"{r.error('V', jq):9.2e}")
+    print(f"wrote {out}/ (amplitudes.csv, NetCDF + CSV time series, "
+          f"{', '.join(f.name for f in files)})")
+    return 0
+
+
+def cmd_reference(args) -> int:
+    """Frequency-domain RAOs alone (seconds)."""
+    from ..case import basis_of, resolve, structures
+    from ..frequency_domain import response
+    from ..hydrodynamics.database import load_database
+    case = resolve(args.case)
+    lols = lambdas(args.lambda_over_L)
+    omegas = [case.wave_frequency(x) for x in lols]
+    sc = case.scales()
+    rows = []
+    for kind in structures(args.structure):
+        fd = response(case, kind, load_database(case, basis_of(kind)), omegas)
+        for k, (lol, om) in enumerate(zip(lols, omegas)):
+            d = dict(structure=kind, lambda_over_L=lol, omega=om,
+                     heave=abs(fd["heave"].values[k]) / case.wave_amplitude,
+                     pitch=abs(fd["pitch"].values[k]) / (case.wave_amplitude
+                                                         * case.wave_number(om)))
+            for j, x in enumerate(case.x_sections):
+                d[f"M_nd@{x / case.length:.3f}"] = abs(fd["bending_moment"].values[k, j]) / sc["M"]
+            for j, x in enumerate(case.x_sections):
+                d[f"V_nd@{x / case.length:.3f}"] = abs(fd["shear_force"].values[k, j]) / sc["V"]
+            rows.append(d)
+    path = write_csv(Path(args.out) / "reference.csv", rows)
+    tag = f"M_nd@{case.x_sections[case.midship_section] / case.length:.3f}"
+    print(f"{'structure':>9} {'lambda/L':>8} {'omega':>8} {'heave':>8} {'pitch':>8} {tag:>12}")
+    for d in rows:
+        print(f"{d['structure']:>9} {d['lambda_over_L']:8.3f} {d['omega']:8.4f} "
+              f"{d['heave']:8.4f} {d['pitch']:8.4f} {d[tag]:12.5f}")
+    print(f"wrote {path}")
+    return 0
+
+
+def cmd_convergence(args) -> int:
+    """Error of the midship VBM against the frequency domain: scheme x dt, observed order."""
+    from ..studies.sweeps import convergence_table
+    rows = convergence_table(args.case, args.structure, args.lambda_over_L,
+                             tuple(int(v) for v in args.steps.split(",")),
+                             schemes=tuple(args.schemes.split(",")),
+                             extrapolation=args.extrapolation)
+    print(f"{args.case} {args.structure}, lambda/L = {args.lambda_over_L}, extrapolation "
+          f"{args.extrapolation}: |VBM_td / VBM_fd - 1| at midship")
+    print(f"{'scheme':>22} {'T/dt':>6} {'dt (s)':>8} {'error':>10} {'order':>6} {'iter':>6}")
+    for r in rows:
+        print(f"{r['scheme']:>22} {r['steps_per_period']:>6} {r['dt']:8.4f} {r['error']:10.3e} "
+              f"{r['order']:6.2f} {r['mean_iterations']:6.2f}"
+              + (f"  diverged: {r['failure'][:60]}" if r.get("failure") else ""))
+    if args.out:
+        print(f"wrote {write_csv(args.out, rows)}")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    """The main job: the paper's figures 5-10 for a case, with a summary table."""
+    from ..case import resolve
+    from .case import cmd_modes
+    from .sweeps import cmd_rao
+    case = resolve(args.case)
+    out = Path(args.out)
+    t0 = time.perf_counter()
+    print(f"== {case.name}: {case.description}")
+    cmd_modes(argparse.Namespace(case=case.name, n_modes=6, elements=None,
+                                 out=str(out / "modes.csv")))
+    print()
+    cmd_run(argparse.Namespace(case=case.name, structure="both", lambda_over_L=1.0, dt=None,
+                               t_end=None, out=str(out), scheme=DEFAULT_SCHEME,
+                               extrapolation="linear", coarse=False))
+    print()
+    cmd_rao(argparse.Namespace(case=case.name, structure="both", lambda_over_L=args.lambdas,
+                               dt=None, out=str(out), processes=args.processes,
+                               scheduler=None, radiation="convolution"))
+    print(f"\ndemo done in {time.perf_counter() - t0:.0f} s; figures 5-10 in {out}/")
+    return 0
+
+
+def register(sub) -> None:
+    s = sub.add_parser("demo", help="the main job: figures 5-10 of the paper for a case")
+    add_case(s)
+    s.add_argument("--out", default="results/demo")
+    s.add_argument("--lambdas", default="0.3:3.0:28", help="RAO points first:last:count")
+    s.add_argument("--processes", type=int, default=2)
+    s.set_defaults(func=cmd_demo)
+
+    s = sub.add_parser("run", help="one regular-wave co-simulation")
+    add_case(s)
+    add_structure(s)
+    s.add_argument("--lambda-over-L", type=float, default=1.0)
+    s.add_argument("--scheme", choices=list(RUN_SCHEMES), default=DEFAULT_SCHEME,
+                   help="coupling scheme preset (hydroelastic.schemes)")
+    s.add_argument("--extrapolation", choices=EXTRAPOLATIONS, default="linear")
+    s.add_argument("--dt", type=float, default=None, help="step (s), default T/50")
+    s.add_argument("--t-end", type=float, default=None, help="run length (s), default 40 T")
+    s.add_argument("--coarse", action="store_true",
+                   help="coarse hydrodynamic database (shipped for issc_6750teu)")
+    s.add_argument("--out", default="results/run")
+    s.set_defaults(func=cmd_run)
+
+    s = sub.add_parser("convergence", help="scheme x dt error table and observed order")
+    add_case(s)
+    add_structure(s, both=False)
+    s.add_argument("--lambda-over-L", type=float, default=1.0)
+    s.add_argument("--steps", default="20,40,80,160", help="steps per wave period")
+    s.add_argument("--extrapolation", choices=EXTRAPOLATIONS, default="linear")
+    s.add_argument("--schemes", default=",".join(RUN_SCHEMES))
+    s.add_argument("--out", default=None, help="CSV file")
+    s.set_defaults(func=cmd_convergence)
+
+    s = sub.add_parser("reference", help="frequency-domain RAOs alone")
+    add_case(s)
+    add_structure(s)
+    s.add_argument("--lambda-over-L", default="0.3:3.0:28")
+    s.add_argument("--out", default="results/reference")
+    s.set_defaults(func=cmd_reference)

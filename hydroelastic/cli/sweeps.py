@@ -1,0 +1,115 @@
+"""Sweeps: ``rao``, ``sea-states`` and the benchmark ``bench``."""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from .common import Bar, add_case, add_structure, lambdas, write_csv
+
+
+def cmd_rao(args) -> int:
+    """RAO sweep (local processes or a dask cluster), rao.csv and figures 5 and 8."""
+    from .. import plots
+    from ..case import resolve, structures
+    from ..studies.sweeps import rao_sweep, rao_table
+    case = resolve(args.case)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    kinds = structures(args.structure)
+    t0 = time.perf_counter()
+    bar = Bar("RAO sweep")
+    try:
+        rows = rao_sweep(case, kinds, lambdas(args.lambda_over_L), dt=args.dt,
+                         processes=args.processes, scheduler=args.scheduler,
+                         radiation=args.radiation, progress=bar)
+    finally:
+        bar.close()
+    table = rao_table(case, rows)
+    write_csv(out / "rao.csv", table)
+    xs = list(case.x_sections)
+    j = case.midship_section
+    jq = case.section_index(case.length / 4)
+    tm, tv = f"{xs[j] / case.length:.3f}", f"{xs[jq] / case.length:.3f}"
+    plots.rao_figure(table, f"M_nd@{tm}", r"VBM / $\rho g A L^2 B$",
+                     f"{case.name}: VBM RAO at x/L = {tm}", out / "fig5_vbm_rao.png")
+    plots.rao_figure(table, f"V_nd@{tv}", r"VSF / $\rho g A L B$",
+                     f"{case.name}: VSF RAO at x/L = {tv}", out / "fig8_vsf_rao.png")
+    worst = max(abs(r[f"M_nd@{tm}"] / r[f"M_nd@{tm}_fd"] - 1) for r in table)
+    peak = max(table, key=lambda r: r[f"M_nd@{tm}_fd"])
+    where = f"dask scheduler {args.scheduler}" if args.scheduler else \
+        f"{args.processes} local processes"
+    print(f"{len(table)} points in {time.perf_counter() - t0:.1f} s ({where}, radiation "
+          f"{args.radiation}); midship VBM: largest co-simulation vs FD difference {worst:.2e}, "
+          f"FD peak {peak[f'M_nd@{tm}_fd']:.4f} at lambda/L = {peak['lambda_over_L']:.3f}")
+    print(f"wrote {out}/rao.csv, fig5_vbm_rao.png, fig8_vsf_rao.png")
+    return 0
+
+
+def cmd_sea_states(args) -> int:
+    """Irregular sea states of a scatter file: VBM statistics and series."""
+    from ..studies.sea_states import sea_states
+    t0 = time.perf_counter()
+    bar = Bar("sea states")
+    try:
+        rows = sea_states(args.case, args.scatter, structure=args.structure, dt=args.dt,
+                          processes=args.processes, scheduler=args.scheduler,
+                          radiation=args.radiation, out_dir=args.out, progress=bar)
+    finally:
+        bar.close()
+    print(f"{len(rows)} sea states in {time.perf_counter() - t0:.1f} s "
+          f"({'dask scheduler ' + args.scheduler if args.scheduler else str(args.processes) + ' local processes'})")
+    print(f"{'name':>8} {'Hs':>5} {'Tp':>5} {'head':>5} {'dur':>7} {'std M (N m)':>12} "
+          f"{'max M':>12} {'min M':>12}")
+    for r in rows:
+        print(f"{r['name']:>8} {r['Hs']:5.2f} {r['Tp']:5.2f} {r['heading_deg']:5.0f} "
+              f"{r['duration_s']:7.0f} {r['std_M']:12.4e} {r['max_M']:12.4e} {r['min_M']:12.4e}")
+    print(f"wrote {args.out}/sea_states.csv and vbm_<name>.csv / .nc per sea state")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    """benchmarks/run.py of the source tree."""
+    import importlib.util
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "run.py"
+    if not path.is_file():
+        print(f"error: {path} not found (the benchmark lives in the source tree)")
+        return 2
+    spec = importlib.util.spec_from_file_location("hydroelastic_benchmarks_run", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.main(args.bench_args)
+
+
+def register(sub) -> None:
+    s = sub.add_parser("rao", help="RAO sweep (co-simulation + frequency domain)")
+    add_case(s)
+    add_structure(s)
+    s.add_argument("--lambda-over-L", default="0.3:3.0:28", help="first:last:count or a,b,c")
+    s.add_argument("--dt", type=float, default=None)
+    s.add_argument("--processes", type=int, default=2)
+    s.add_argument("--scheduler", default=None,
+                   help="dask.distributed scheduler address (default: local processes)")
+    s.add_argument("--radiation", choices=["convolution", "state-space"],
+                   default="convolution", help="Hydro FMU radiation_model")
+    s.add_argument("--out", default="results/rao")
+    s.set_defaults(func=cmd_rao)
+    s = sub.add_parser("sea-states", help="irregular sea states of a scatter file: VBM "
+                                          "statistics and series")
+    add_case(s)
+    s.add_argument("--scatter", required=True,
+                   help="CSV with Hs, Tp, heading_deg, duration_s (optional gamma, spectrum, "
+                        "seed, name)")
+    add_structure(s, both=False)
+    s.add_argument("--dt", type=float, default=None, help="step (s), default Tp/50")
+    s.add_argument("--radiation", choices=["convolution", "state-space"],
+                   default="convolution")
+    s.add_argument("--processes", type=int, default=2)
+    s.add_argument("--scheduler", default=None,
+                   help="dask.distributed scheduler address (default: local processes)")
+    s.add_argument("--out", default="results/sea_states")
+    s.set_defaults(func=cmd_sea_states)
+
+    s = sub.add_parser("bench", help="performance benchmark (benchmarks/run.py)")
+    s.add_argument("bench_args", nargs="*", help="arguments of benchmarks/run.py "
+                                                 "(after --, e.g. -- --quick)")
+    s.set_defaults(func=cmd_bench)
