@@ -2,7 +2,7 @@
 
 The package knows nothing about ships: it couples whatever FMUs a
 :class:`~orchestrator.system.System` lists, with the schemes of
-:mod:`orchestrator.schemes` run by :mod:`orchestrator.master`, post-processes
+:mod:`orchestrator.stepping` run by :mod:`orchestrator.master`, post-processes
 signals with :mod:`orchestrator.fit`, and exports a system for other masters
 (SSP, OSP-IS) and runs it there.  It depends on numpy, xarray, fmpy (and
 lxml, which fmpy brings, for the SSP schemas; libcosimpy for libcosim runs)
@@ -16,7 +16,7 @@ ssd
     Its SSP 1.0 ``SystemStructure.ssd`` reader/writer.
 master
     :func:`run` (the co-simulation: FMU life cycle, time loop, failures).
-wiring, schemes, relaxation, units
+wiring, stepping, relaxation, units
     The parts of the master: set-up (interface slots, record columns,
     arrays), one communication step of each scheme (input semantics,
     prediction weights), the interface updates of the iterative scheme, one

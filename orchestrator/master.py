@@ -9,7 +9,7 @@ The master of one run, :class:`_Master`, is put together from parts by job:
 
 * :mod:`orchestrator.wiring` (``_Setup``): model descriptions, interface
   slots, parameters, record columns and arrays, before any FMU runs;
-* :mod:`orchestrator.schemes` (``_Stepping``): one communication step of the
+* :mod:`orchestrator.stepping` (``_Stepping``): one communication step of the
   Jacobi, Gauss-Seidel and iterative schemes, with the input semantics and
   the prediction weights (documented there; the conventions are in
   ``docs/conventions.md``, section "Coupling and input semantics");
@@ -56,7 +56,7 @@ from fmpy.fmi1 import FMICallException
 
 from .errors import DivergenceError, FMUError, MasterError
 from .results import _Recording, write_results
-from .schemes import _Stepping
+from .stepping import _Stepping
 from .system import System
 from .units import fmi_callbacks
 from .wiring import _Setup
@@ -64,7 +64,7 @@ from .wiring import _Setup
 # importable from here as before the split (the studies and the tests use them)
 from .relaxation import (_AitkenRelaxation, _ConstantRelaxation,  # noqa: F401
                          _IQNILSRelaxation)
-from .schemes import END_WEIGHTS, FOLLOWER_MEAN_WEIGHTS, MEAN_WEIGHTS  # noqa: F401
+from .stepping import END_WEIGHTS, FOLLOWER_MEAN_WEIGHTS, MEAN_WEIGHTS  # noqa: F401
 
 LOG = logging.getLogger(__name__)
 

@@ -149,7 +149,7 @@ class Component:
         right for FMUs with *direct feedthrough* whose outputs at ``t_n+1``
         are algebraic functions of the inputs at ``t_n+1`` (a dashpot, an
         added-mass or restoring force computed from the current motion).
-        See :mod:`orchestrator.schemes` for the formulas.
+        See :mod:`orchestrator.stepping` for the formulas.
     """
 
     name: str
@@ -229,7 +229,7 @@ class Scheme:
         Interface update of the iterative scheme: constant relaxation, Aitken's
         dynamic relaxation, or interface quasi-Newton with a least-squares
         inverse Jacobian (IQN-ILS, Degroote et al. 2009), see
-        :mod:`orchestrator.relaxation` and :mod:`orchestrator.schemes`.
+        :mod:`orchestrator.relaxation` and :mod:`orchestrator.stepping`.
     omega0 : float
         Constant relaxation factor, or the factor of the first iteration of
         every step for Aitken and IQN-ILS; ``0 < omega0 <= 2``.

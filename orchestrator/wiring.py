@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .relaxation import make_relaxation
-from .schemes import _ORDER
+from .stepping import _ORDER
 from .system import SystemDescriptionError, match_variables, split_signal
 from .units import _close, coerce_parameter, load_unit
 
