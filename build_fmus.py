@@ -13,7 +13,7 @@ def main(argv=None):
     from hydroelastic.case import structures
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--case", default="paper_barge", help="built-in case name or TOML file")
-    p.add_argument("--out", default=None, help="build folder (default build/<case>)")
+    p.add_argument("--out", default=None, help="build folder (default results/fmus/<case>)")
     p.add_argument("--structure", choices=["modal", "fem", "both"], default="both")
     p.add_argument("--no-hydro", action="store_true", help="structure FMUs only")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")

@@ -96,14 +96,14 @@ def build_hydro_fmu(case, basis: str, out_dir, database, force: bool = False) ->
 
 def build_all(case=None, out_dir=None, structures=STRUCTURES, with_hydro=True,
               force=False) -> dict:
-    """Build every FMU of a case into ``out_dir`` (default ``build/<case>``).
+    """Build every FMU of a case into ``out_dir`` (default ``results/fmus/<case>``).
 
     Returns a dict name -> path: ``structure_modal``, ``structure_fem``, and
     ``hydro_modal`` / ``hydro_stations`` when the hydrodynamic part is built.
     """
     from .hydrodynamics.database import load_database
     case = resolve(case)
-    out_dir = Path(out_dir or Path("build") / case.name)
+    out_dir = Path(out_dir or Path("results") / "fmus" / case.name)
     built = {}
     for kind in structures:
         basis = basis_of(kind)

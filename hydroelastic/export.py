@@ -86,7 +86,7 @@ def exported_system(case, structure: str, lambda_over_L: float = 1.0, *, dt=None
     n_steps : int, optional
         Number of steps (overrides ``t_end``).
     build_dir : path, optional
-        Where the FMUs are built (default ``build/<case>``).
+        Where the FMUs are built (default: :func:`hydroelastic.studies.prepare.fmu_cache`).
 
     Returns
     -------

@@ -9,6 +9,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from orchestrator.files import atomic_path  # noqa: E402
+
 STYLE = {"modal": dict(color="tab:blue", label="IRF (modal)"),
          "fem": dict(color="tab:red", label="TD (FE)")}
 
@@ -20,7 +22,8 @@ def _finish(fig, ax, xlabel, ylabel, title, path):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
     return Path(path)
 

@@ -20,6 +20,7 @@ import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from .files import atomic_path, write_text
 from .hosting import extracted
 from .ssd import fmt_real
 
@@ -68,7 +69,7 @@ def drive_fmu(fmu, inputs: dict, h: float, n: int, outputs=None):
 
 def write_xc_csv(path: Path, t, names, columns):
     """A Cross-Check CSV: quoted header ``"time","name"...``, shortest round-trip floats."""
-    with open(path, "w", newline="") as fh:
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh, quoting=csv.QUOTE_NONE, escapechar="\\")
         fh.write(",".join(f'"{n}"' for n in ["time"] + list(names)) + "\n")
         for k in range(len(t)):
@@ -90,10 +91,10 @@ def write_cross_check_model(folder, model: str, fmu, inputs: dict, h: float, n_s
     names, y = drive_fmu(d / f"{model}.fmu", inputs, h, n_steps)
     write_xc_csv(d / f"{model}_in.csv", t, list(inputs), [inputs[k] for k in inputs])
     write_xc_csv(d / f"{model}_ref.csv", t, names, [y[:, i] for i in range(len(names))])
-    (d / f"{model}_ref.opt").write_text(
+    write_text(d / f"{model}_ref.opt",
         f"StartTime, 0.0\nStopTime, {fmt_real(n_steps * h)}\n"
         f"StepSize, {fmt_real(h)}\nRelTol, 1e-06\n")
-    (d / "ReadMe.md").write_text(readme)
+    write_text(d / "ReadMe.md", readme)
     return d
 
 

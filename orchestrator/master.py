@@ -54,6 +54,7 @@ import xarray as xr
 
 from fmpy.fmi1 import FMICallException
 
+from . import interrupt
 from .errors import DivergenceError, FMUError, MasterError
 from .results import _Recording, write_results
 from .stepping import _Stepping
@@ -236,6 +237,8 @@ class _Master(_Setup, _Stepping, _Recording):
                 it_max, res_max = 0, 0.0
             if done % stride == 0 or done == N:
                 self.progress(done)
+            if interrupt.pending is not None:
+                interrupt.check()
         self.status = "completed"
         if self.not_converged:
             LOG.warning("iterative scheme: %d of %d steps did not converge to tolerance %.3e "
@@ -301,11 +304,14 @@ class _Master(_Setup, _Stepping, _Recording):
         self.current = None
         self.iteration = None
         try:
-            self.status = "initializing"
-            self._instantiate()
-            self._initialize()
-            self.status = "running"
-            self._simulate()
+            with interrupt.deferred():    # signals land between steps, never in an FMU
+                self.status = "initializing"
+                self._instantiate()
+                self._initialize()
+                interrupt.check()
+                self.status = "running"
+                self._simulate()
+            interrupt.check()             # a signal during the last step
         except FMICallException as exc:
             err = self._fmu_error(exc, self.current)
             self.status = f"failed: {err.component}.{err.call} at t = {err.time:.6g}"

@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .files import atomic_path
+
 from .variables import unit_of
 
 # the messages of a run go to the master's logger, whichever module sends them
@@ -140,14 +142,15 @@ def write_results(ds: xr.Dataset, out_dir, stem: str = "results") -> dict:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     nc = out_dir / f"{stem}.nc"
-    engine = _to_netcdf(ds, nc)
+    with atomic_path(nc) as tmp:      # a kill mid-write never leaves a truncated file
+        engine = _to_netcdf(ds, tmp)
     names = [name for name, var in ds.data_vars.items() if var.dims == ("time",)]
     skipped = [name for name in ds.data_vars if name not in names]
     if skipped:
         LOG.debug("not in the CSV (not on dim time only): %s", skipped)
     columns = [_csv_column(ds["time"].values)] + [_csv_column(ds[n].values) for n in names]
     path_csv = out_dir / f"{stem}.csv"
-    with open(path_csv, "w", newline="", encoding="utf-8") as fh:
+    with atomic_path(path_csv) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
         writer = csv.writer(fh)
         writer.writerow(["time"] + names)
         writer.writerows(zip(*columns))

@@ -24,9 +24,12 @@ COMMAND_MODULES = ("hydroelastic.cli.case", "hydroelastic.cli.runs", "hydroelast
 
 
 def make_parser() -> argparse.ArgumentParser:
+    from .. import __version__
     p = argparse.ArgumentParser(prog="hydroelastic", description=(
         "Time-domain hydroelastic analysis of ships as FMI co-simulation units."))
-    p.add_argument("-v", "--verbose", action="store_true", help="log progress details")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="log progress details (and show the traceback of an internal error)")
+    p.add_argument("--version", action="version", version=f"hydroelastic {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
@@ -34,17 +37,38 @@ def make_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run one command.  Exit status: 0 done, 1 a run failed (an FMU error, a diverged
+    co-simulation, an internal error), 2 a usage error (a bad case, option or file),
+    130 interrupted by Ctrl-C, 143 by SIGTERM; the message is one line on stderr."""
     args = make_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
+    from orchestrator import interrupt
     from orchestrator.master import MasterError
 
     from ..case import CaseError
     try:
-        return args.func(args)
-    except (CaseError, ValueError, FileNotFoundError, MasterError) as err:
+        with interrupt.handled():
+            return args.func(args)
+    except KeyboardInterrupt as err:
+        term = isinstance(err, interrupt.Terminated)
+        kind = "terminated (SIGTERM)" if term else "interrupted"
+        print(f"{kind}: the finished points and a partial record of the running one are "
+              f"kept in --out; rerun with --resume to finish a sweep", file=sys.stderr)
+        return 143 if term else 130
+    except MasterError as err:
+        print(f"error: {str(err).splitlines()[0]}", file=sys.stderr)
+        return 1
+    except (CaseError, ValueError, FileNotFoundError, NotADirectoryError,
+            IsADirectoryError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except Exception as err:      # a bug: one line, the traceback with -v
+        if args.verbose:
+            raise
+        print(f"internal error: {type(err).__name__}: {err} (run with -v for the "
+              f"traceback)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 import time
 
-from .common import add_case, add_structure, write_csv
+from .common import add_case, add_structure, out_file, positive_int, write_csv
 
 
 def cmd_modes(args) -> int:
@@ -40,7 +40,7 @@ def cmd_modes(args) -> int:
         print(f"{k + 1:>4} {wm:14.5f} {wm / (2 * math.pi):9.4f} {wf:12.5f} "
               f"{wf / (2 * math.pi):9.4f} {rel:10.2e}")
     if args.out:
-        print(f"wrote {write_csv(args.out, rows)}")
+        print(f"wrote {write_csv(out_file(args.out, '.csv'), rows)}")
     return 0
 
 
@@ -67,15 +67,15 @@ def cmd_database(args) -> int:
     print(summary(ds))
     print(f"(loaded or built in {time.perf_counter() - t0:.1f} s)")
     if args.out:
-        print(f"wrote {save_database(ds, args.out)}")
+        print(f"wrote {save_database(ds, out_file(args.out, '.nc'))}")
     return 0
 
 
 def register(sub) -> None:
     s = sub.add_parser("modes", help="dry natural frequencies, modal vs FE")
     add_case(s)
-    s.add_argument("--n-modes", type=int, default=6)
-    s.add_argument("--elements", type=int, default=None, help="FE elements (default: case)")
+    s.add_argument("--n-modes", type=positive_int, default=6)
+    s.add_argument("--elements", type=positive_int, default=None, help="FE elements (default: case)")
     s.add_argument("--out", default=None, help="CSV file to write")
     s.set_defaults(func=cmd_modes)
 
@@ -87,7 +87,7 @@ def register(sub) -> None:
 
     s = sub.add_parser("build", help="build the FMUs of a case")
     add_case(s)
-    s.add_argument("--out", default=None, help="build folder (default build/<case>)")
+    s.add_argument("--out", default=None, help="build folder (default results/fmus/<case>)")
     add_structure(s)
     s.add_argument("--no-hydro", action="store_true")
     s.add_argument("--force", action="store_true")

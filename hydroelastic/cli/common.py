@@ -1,6 +1,7 @@
 """What every command-line module shares: the case option, lists, progress, CSV files."""
 from __future__ import annotations
 
+import argparse
 import csv
 import os
 import sys
@@ -23,24 +24,83 @@ def add_structure(p, both: bool = True, default: str | None = None) -> None:
 
 
 def lambdas(text) -> list:
-    """``first:last:count`` (inclusive) or a comma list ``a,b,c``."""
+    """``first:last:count`` (inclusive) or a comma list ``a,b,c`` of wave lengths / L > 0."""
+    parts = text.split(":")
     try:
-        a, b, n = (float(v) for v in text.split(":"))
-        return list(np.linspace(a, b, int(n)))
+        if len(parts) == 3:
+            a, b, n = float(parts[0]), float(parts[1]), parts[2]
+            if not n.strip().isdigit() or int(n) < 1:
+                raise ValueError
+            values = list(np.linspace(a, b, int(n)))
+        else:
+            values = [float(v) for v in text.split(",")]
     except ValueError:
-        try:
-            return [float(v) for v in text.split(",")]
-        except ValueError:
-            raise ValueError(f"lambda/L list {text!r}: give first:last:count or a,b,c "
-                             f"(numbers)") from None
+        raise ValueError(f"--lambda-over-L {text!r}: give first:last:count (count an integer "
+                         f">= 1) or a comma list a,b,c of numbers") from None
+    bad = [v for v in values if not (v > 0 and np.isfinite(v))]
+    if bad:
+        raise ValueError(f"--lambda-over-L {text!r}: lambda/L = {bad[0]} must be a finite "
+                         f"number > 0")
+    return values
 
 
-def floats(text) -> tuple:
-    return tuple(float(v) for v in text.split(","))
+def floats(text, name="list") -> tuple:
+    try:
+        return tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"{name} {text!r}: give a comma list of numbers") from None
 
 
-def ints(text) -> tuple:
-    return tuple(int(v) for v in text.split(","))
+def ints(text, name="list", minimum: int = 1) -> tuple:
+    try:
+        values = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"{name} {text!r}: give a comma list of integers") from None
+    if any(v < minimum for v in values):
+        raise ValueError(f"{name} {text!r}: every value must be >= {minimum}")
+    return values
+
+
+def positive_float(text) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (v > 0 and np.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"{text} must be a finite number > 0")
+    return v
+
+
+def positive_int(text) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text} must be an integer >= 1")
+    return v
+
+
+def out_folder(path) -> Path:
+    """The ``--out`` folder of a command, created; an existing file there is an error."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {str(out)!r} is a file; give a folder (it is created if "
+                         f"missing)")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def out_file(path, suffix: str) -> Path:
+    """An ``--out`` file of a command: not a folder, its folder created."""
+    out = Path(path)
+    if out.is_dir():
+        raise ValueError(f"--out {str(out)!r} is a folder; give a file name ending in "
+                         f"{suffix}")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return out
 
 
 class Bar:

@@ -15,10 +15,11 @@ from pathlib import Path
 from orchestrator.cosim import compare, run_fmpy_ssp, run_jacobi, run_libcosim
 from orchestrator.crosscheck import check_cross_check, write_xc_csv
 from orchestrator.export import OSP_FILE, Exported
+from orchestrator.files import write_text
 from orchestrator.variables import fmu_table, variable_problems
 
 from ..export import COMPARED_SIGNALS, cross_check, default_fmus, export_system
-from .common import add_case
+from .common import add_case, positive_float, positive_int
 
 
 def _print_comparison(label, c):
@@ -90,7 +91,7 @@ def cmd_fmu_table(args) -> int:
     """Variables/units tables of a case's FMUs (markdown), from their modelDescriptions."""
     text = fmu_table(default_fmus(args.case, args.build_dir))
     if args.out:
-        Path(args.out).write_text(text)
+        write_text(args.out, text)
         print(f"wrote {args.out}")
     else:
         print(text)
@@ -105,18 +106,18 @@ def register(subparsers) -> None:
     s.add_argument("--structure", choices=["modal", "fem"], default="modal")
     s.add_argument("--format", choices=["ssp", "osp", "both"], default="both")
     s.add_argument("--out", default="results/export")
-    s.add_argument("--lambda-over-L", type=float, default=1.0)
-    s.add_argument("--dt", type=float, default=None,
+    s.add_argument("--lambda-over-L", type=positive_float, default=1.0)
+    s.add_argument("--dt", type=positive_float, default=None,
                    help="step (s), default T/50; rounded to a multiple of 2**-9 s")
-    s.add_argument("--t-end", type=float, default=None, help="run length (s), default 40 T")
-    s.add_argument("--build-dir", default=None, help="FMU build folder (default build/<case>)")
+    s.add_argument("--t-end", type=positive_float, default=None, help="run length (s), default 40 T")
+    s.add_argument("--build-dir", default=None, help="FMU build folder (default: the user cache folder)")
     s.set_defaults(func=cmd_export_system)
 
     s = subparsers.add_parser("cosim", help="run an exported system in libcosim (DNV OSP)")
     s.add_argument("--system", required=True,
                    help=".ssp, or a folder with OspSystemStructure.xml / SystemStructure.ssd")
     s.add_argument("--loader", choices=["auto", "osp", "ssp"], default="auto")
-    s.add_argument("--steps", type=int, default=None, help="default: the whole experiment")
+    s.add_argument("--steps", type=positive_int, default=None, help="default: the whole experiment")
     s.add_argument("--signals", default=None,
                    help="comma-separated component.variable globs (default structure.M[*], "
                         "hydro.F[*])")
@@ -129,7 +130,7 @@ def register(subparsers) -> None:
     s = subparsers.add_parser("cross-check", help="FMI Cross-Check artefacts of a case's FMUs")
     add_case(s)
     s.add_argument("--out", default="results/cross-check")
-    s.add_argument("--steps", type=int, default=200)
+    s.add_argument("--steps", type=positive_int, default=200)
     s.add_argument("--build-dir", default=None)
     s.set_defaults(func=cmd_cross_check)
 

@@ -1,38 +1,38 @@
 """The coupling laboratory: ``coupling-study`` and ``coupling-run``."""
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
 from ..studies.lab import (DEFAULT_SCALES, DEFAULT_SCHEMES, DEFAULT_STEPS, LAB_SCHEMES, PERIODS,
                            RATIO_BY, VARIANTS, coupling_study, lab_scheme, mass_ratios,
                            predicted_rho, reference_vbm, run_cell)
-from .common import add_case, add_structure, floats, ints
+from .common import (Bar, add_case, add_structure, floats, ints, out_folder, positive_float,
+                     positive_int)
 
 
 def cmd_coupling_study(args) -> int:
     """hydroelastic coupling-study: the grid, CSV, heat maps, verdict."""
     t0 = time.perf_counter()
-    bar = None
+    variants = tuple(args.variants.split(","))
+    bad = [v for v in variants if v not in VARIANTS]
+    if bad:
+        raise ValueError(f"--variants: {bad[0]!r}; allowed: {', '.join(VARIANTS)}")
+    steps = ints(args.steps, "--steps")
+    scales = floats(args.scales, "--scales")
+    if any(not (s > 0) for s in scales):
+        raise ValueError(f"--scales {args.scales!r}: every scale must be > 0")
+    out = out_folder(args.out)
+    bar = Bar("coupling study")
     try:
-        from tqdm import tqdm
-        bar = tqdm(total=1000, desc="coupling study", leave=False, file=sys.stderr,
-                   bar_format="{l_bar}{bar}| {elapsed}<{remaining}")
-        progress = lambda f: bar.update(int(1000 * f) - bar.n)
-    except ImportError:            # pragma: no cover
-        progress = None
-    try:
-        res = coupling_study(args.case, args.structure, args.out,
-                             schemes=tuple(args.schemes.split(",")),
-                             variants=tuple(args.variants.split(",")),
-                             steps=ints(args.steps), scales=floats(args.scales),
-                             ratio_by=args.ratio_by, periods=args.periods,
-                             processes=args.processes, build_dir=args.build_dir,
-                             thresholds=not args.no_thresholds, progress=progress)
+        res = coupling_study(args.case, args.structure, out,
+                             schemes=tuple(args.schemes.split(",")), variants=variants,
+                             steps=steps, scales=scales, ratio_by=args.ratio_by,
+                             periods=args.periods, processes=args.processes,
+                             build_dir=args.build_dir, thresholds=not args.no_thresholds,
+                             progress=bar, resume=args.resume)
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     print(res["verdict"])
     print(f"\nwrote {args.out}/ ({', '.join(Path(f).name for f in res['files'])}) in "
           f"{time.perf_counter() - t0:.0f} s")
@@ -87,9 +87,9 @@ def register(sub) -> None:
         s.add_argument("--ratio-by", choices=list(RATIO_BY), default="added-mass",
                        help="sweep the mass ratio with added_mass_scale (on the side that "
                             "carries A_inf) or with the structure's mass_scale")
-        s.add_argument("--periods", type=int, default=PERIODS,
+        s.add_argument("--periods", type=positive_int, default=PERIODS,
                        help="simulated wave periods per run (3 of them the ramp)")
-        s.add_argument("--build-dir", default=None, help="FMU folder (default build/<case>)")
+        s.add_argument("--build-dir", default=None, help="FMU folder (default: the user cache folder)")
 
     s = sub.add_parser("coupling-study", help="coupling-scheme laboratory: scheme x variant x "
                                               "dt x mass ratio, heat maps, verdict")
@@ -103,7 +103,9 @@ def register(sub) -> None:
                    help="steps per wave period")
     s.add_argument("--scales", default=",".join(map(str, DEFAULT_SCALES)),
                    help="added-mass (or mass) scales")
-    s.add_argument("--processes", type=int, default=2)
+    s.add_argument("--processes", type=positive_int, default=2)
+    s.add_argument("--resume", action="store_true",
+                   help="keep the cells already in OUT/study.jsonl, run the rest")
     s.add_argument("--no-thresholds", action="store_true",
                    help="skip the threshold bisections")
     s.set_defaults(func=cmd_coupling_study)
@@ -115,11 +117,11 @@ def register(sub) -> None:
     s.add_argument("--scheme", choices=list(LAB_SCHEMES), default="iqn-ils")
     s.add_argument("--relaxation", choices=["constant", "aitken", "iqn-ils"], default=None)
     s.add_argument("--extrapolation", choices=["hold", "linear", "quadratic"], default=None)
-    s.add_argument("--omega0", type=float, default=None)
-    s.add_argument("--tolerance", type=float, default=None)
+    s.add_argument("--omega0", type=positive_float, default=None)
+    s.add_argument("--tolerance", type=positive_float, default=None)
     s.add_argument("--reuse", type=int, default=None, help="IQN-ILS: past steps reused")
-    s.add_argument("--max-iterations", type=int, default=None)
-    s.add_argument("--steps", type=int, default=300, help="steps per wave period")
-    s.add_argument("--scale", type=float, default=1.0)
+    s.add_argument("--max-iterations", type=positive_int, default=None)
+    s.add_argument("--steps", type=positive_int, default=300, help="steps per wave period")
+    s.add_argument("--scale", type=positive_float, default=1.0)
     s.add_argument("--out", default=None, help="folder for the NetCDF/CSV time series")
     s.set_defaults(func=cmd_coupling_run)

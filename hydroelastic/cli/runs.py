@@ -7,7 +7,8 @@ import time
 from pathlib import Path
 
 from ..schemes import DEFAULT_SCHEME, RUN_SCHEMES
-from .common import Bar, add_case, add_structure, lambdas, write_csv
+from .common import (Bar, add_case, add_structure, lambdas, out_file, out_folder, positive_float,
+                     positive_int, write_csv)
 
 EXTRAPOLATIONS = ["hold", "linear", "quadratic"]
 
@@ -37,8 +38,7 @@ def cmd_run(args) -> int:
     from ..studies.prepare import prepare
     from ..studies.runs import wave_run
     case = resolve(args.case)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = out_folder(args.out)
     runs = []
     for kind in structures(args.structure):
         p = prepare(case, kind, coarse=getattr(args, "coarse", False))
@@ -99,7 +99,7 @@ def cmd_reference(args) -> int:
             for j, x in enumerate(case.x_sections):
                 d[f"V_nd@{x / case.length:.3f}"] = abs(fd["shear_force"].values[k, j]) / sc["V"]
             rows.append(d)
-    path = write_csv(Path(args.out) / "reference.csv", rows)
+    path = write_csv(out_folder(args.out) / "reference.csv", rows)
     tag = f"M_nd@{case.x_sections[case.midship_section] / case.length:.3f}"
     print(f"{'structure':>9} {'lambda/L':>8} {'omega':>8} {'heave':>8} {'pitch':>8} {tag:>12}")
     for d in rows:
@@ -111,11 +111,14 @@ def cmd_reference(args) -> int:
 
 def cmd_convergence(args) -> int:
     """Error of the midship VBM against the frequency domain: scheme x dt, observed order."""
+    from ..studies.journal import Journal
     from ..studies.sweeps import convergence_table
+    out = None if args.out is None else out_file(args.out, ".csv")
+    journal = None if out is None else Journal(out.with_suffix(".jsonl"), resume=args.resume)
     rows = convergence_table(args.case, args.structure, args.lambda_over_L,
-                             tuple(int(v) for v in args.steps.split(",")),
+                             ints(args.steps, "--steps", minimum=2),
                              schemes=tuple(args.schemes.split(",")),
-                             extrapolation=args.extrapolation)
+                             extrapolation=args.extrapolation, journal=journal)
     print(f"{args.case} {args.structure}, lambda/L = {args.lambda_over_L}, extrapolation "
           f"{args.extrapolation}: |VBM_td / VBM_fd - 1| at midship")
     print(f"{'scheme':>22} {'T/dt':>6} {'dt (s)':>8} {'error':>10} {'order':>6} {'iter':>6}")
@@ -123,8 +126,8 @@ def cmd_convergence(args) -> int:
         print(f"{r['scheme']:>22} {r['steps_per_period']:>6} {r['dt']:8.4f} {r['error']:10.3e} "
               f"{r['order']:6.2f} {r['mean_iterations']:6.2f}"
               + (f"  diverged: {r['failure'][:60]}" if r.get("failure") else ""))
-    if args.out:
-        print(f"wrote {write_csv(args.out, rows)}")
+    if out is not None:
+        print(f"wrote {write_csv(out, rows)}")
     return 0
 
 
@@ -146,7 +149,7 @@ def cmd_demo(args) -> int:
     print()
     cmd_rao(argparse.Namespace(case=case.name, structure="both", lambda_over_L=args.lambdas,
                                dt=None, out=str(out), processes=args.processes,
-                               scheduler=None, radiation="convolution"))
+                               scheduler=None, radiation="convolution", resume=False))
     print(f"\ndemo done in {time.perf_counter() - t0:.0f} s; figures 5-10 in {out}/")
     return 0
 
@@ -156,18 +159,18 @@ def register(sub) -> None:
     add_case(s)
     s.add_argument("--out", default="results/demo")
     s.add_argument("--lambdas", default="0.3:3.0:28", help="RAO points first:last:count")
-    s.add_argument("--processes", type=int, default=2)
+    s.add_argument("--processes", type=positive_int, default=2)
     s.set_defaults(func=cmd_demo)
 
     s = sub.add_parser("run", help="one regular-wave co-simulation")
     add_case(s)
     add_structure(s)
-    s.add_argument("--lambda-over-L", type=float, default=1.0)
+    s.add_argument("--lambda-over-L", type=positive_float, default=1.0)
     s.add_argument("--scheme", choices=list(RUN_SCHEMES), default=DEFAULT_SCHEME,
                    help="coupling scheme preset (hydroelastic.schemes)")
     s.add_argument("--extrapolation", choices=EXTRAPOLATIONS, default="linear")
-    s.add_argument("--dt", type=float, default=None, help="step (s), default T/50")
-    s.add_argument("--t-end", type=float, default=None, help="run length (s), default 40 T")
+    s.add_argument("--dt", type=positive_float, default=None, help="step (s), default T/50")
+    s.add_argument("--t-end", type=positive_float, default=None, help="run length (s), default 40 T")
     s.add_argument("--coarse", action="store_true",
                    help="coarse hydrodynamic database (shipped for issc_6750teu)")
     s.add_argument("--out", default="results/run")
@@ -176,11 +179,14 @@ def register(sub) -> None:
     s = sub.add_parser("convergence", help="scheme x dt error table and observed order")
     add_case(s)
     add_structure(s, both=False)
-    s.add_argument("--lambda-over-L", type=float, default=1.0)
+    s.add_argument("--lambda-over-L", type=positive_float, default=1.0)
     s.add_argument("--steps", default="20,40,80,160", help="steps per wave period")
     s.add_argument("--extrapolation", choices=EXTRAPOLATIONS, default="linear")
     s.add_argument("--schemes", default=",".join(RUN_SCHEMES))
-    s.add_argument("--out", default=None, help="CSV file")
+    s.add_argument("--out", default=None, help="CSV file (its finished rows also go to "
+                                               "the .jsonl beside it)")
+    s.add_argument("--resume", action="store_true",
+                   help="keep the rows already in the .jsonl beside --out, run the rest")
     s.set_defaults(func=cmd_convergence)
 
     s = sub.add_parser("reference", help="frequency-domain RAOs alone")

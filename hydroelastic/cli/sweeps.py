@@ -4,24 +4,27 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .common import Bar, add_case, add_structure, lambdas, write_csv
+from .common import (Bar, add_case, add_structure, lambdas, out_folder, positive_float,
+                     positive_int, write_csv)
 
 
 def cmd_rao(args) -> int:
     """RAO sweep (local processes or a dask cluster), rao.csv and figures 5 and 8."""
     from .. import plots
     from ..case import resolve, structures
+    from ..studies.journal import Journal
     from ..studies.sweeps import rao_sweep, rao_table
     case = resolve(args.case)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     kinds = structures(args.structure)
+    lols = lambdas(args.lambda_over_L)
+    out = out_folder(args.out)
+    journal = Journal(out / "rao.jsonl", resume=getattr(args, "resume", False))
     t0 = time.perf_counter()
     bar = Bar("RAO sweep")
     try:
-        rows = rao_sweep(case, kinds, lambdas(args.lambda_over_L), dt=args.dt,
-                         processes=args.processes, scheduler=args.scheduler,
-                         radiation=args.radiation, progress=bar)
+        rows = rao_sweep(case, kinds, lols, dt=args.dt, processes=args.processes,
+                         scheduler=args.scheduler, radiation=args.radiation, progress=bar,
+                         journal=journal)
     finally:
         bar.close()
     table = rao_table(case, rows)
@@ -53,7 +56,8 @@ def cmd_sea_states(args) -> int:
     try:
         rows = sea_states(args.case, args.scatter, structure=args.structure, dt=args.dt,
                           processes=args.processes, scheduler=args.scheduler,
-                          radiation=args.radiation, out_dir=args.out, progress=bar)
+                          radiation=args.radiation, out_dir=out_folder(args.out),
+                          progress=bar, resume=args.resume)
     finally:
         bar.close()
     print(f"{len(rows)} sea states in {time.perf_counter() - t0:.1f} s "
@@ -85,13 +89,15 @@ def register(sub) -> None:
     add_case(s)
     add_structure(s)
     s.add_argument("--lambda-over-L", default="0.3:3.0:28", help="first:last:count or a,b,c")
-    s.add_argument("--dt", type=float, default=None)
-    s.add_argument("--processes", type=int, default=2)
+    s.add_argument("--dt", type=positive_float, default=None, help="step (s), default T/50")
+    s.add_argument("--processes", type=positive_int, default=2)
     s.add_argument("--scheduler", default=None,
                    help="dask.distributed scheduler address (default: local processes)")
     s.add_argument("--radiation", choices=["convolution", "state-space"],
                    default="convolution", help="Hydro FMU radiation_model")
     s.add_argument("--out", default="results/rao")
+    s.add_argument("--resume", action="store_true",
+                   help="keep the points already in OUT/rao.jsonl, run the rest")
     s.set_defaults(func=cmd_rao)
     s = sub.add_parser("sea-states", help="irregular sea states of a scatter file: VBM "
                                           "statistics and series")
@@ -100,13 +106,15 @@ def register(sub) -> None:
                    help="CSV with Hs, Tp, heading_deg, duration_s (optional gamma, spectrum, "
                         "seed, name)")
     add_structure(s, both=False)
-    s.add_argument("--dt", type=float, default=None, help="step (s), default Tp/50")
+    s.add_argument("--dt", type=positive_float, default=None, help="step (s), default Tp/50")
     s.add_argument("--radiation", choices=["convolution", "state-space"],
                    default="convolution")
-    s.add_argument("--processes", type=int, default=2)
+    s.add_argument("--processes", type=positive_int, default=2)
     s.add_argument("--scheduler", default=None,
                    help="dask.distributed scheduler address (default: local processes)")
     s.add_argument("--out", default="results/sea_states")
+    s.add_argument("--resume", action="store_true",
+                   help="keep the sea states already in OUT/sea_states.jsonl, run the rest")
     s.set_defaults(func=cmd_sea_states)
 
     s = sub.add_parser("bench", help="performance benchmark (benchmarks/run.py)")

@@ -15,6 +15,7 @@ from __future__ import annotations
 import ctypes
 import logging
 import os
+import signal
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 LOG = logging.getLogger(__name__)
@@ -51,6 +52,26 @@ def single_thread_blas() -> bool:
 def _init_worker():
     os.environ.update({k: "1" for k in _THREAD_VARS})
     single_thread_blas()
+    # the parent decides about interruptions: a Ctrl-C reaches the whole process
+    # group, and the parent terminates its workers itself (see _stop)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _stop(executor) -> None:
+    """Terminate the workers of a process pool now (an interruption): no job is waited
+    for, none is left running."""
+    for fut in list(getattr(executor, "_pending_work_items", {}).values()):
+        fut.future.cancel()
+    procs = list((getattr(executor, "_processes", None) or {}).values())
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in procs:
+        proc.join(timeout=5)
+        if proc.is_alive():
+            proc.kill()
+    executor.shutdown(wait=False, cancel_futures=True)
 
 
 def _client(scheduler):
@@ -67,7 +88,8 @@ def _client(scheduler):
 
 
 def run_jobs(fn, jobs, *, scheduler=None, processes: int = 2, progress=None,
-             cost=None, on_result=None) -> list:
+             cost=None, on_result=None, journal=None, key=None,
+             to_journal=None) -> list:
     """``[fn(job) for job in jobs]`` on a local process pool or a dask cluster.
 
     Parameters
@@ -80,44 +102,71 @@ def run_jobs(fn, jobs, *, scheduler=None, processes: int = 2, progress=None,
     progress : callable, optional
         Called with the finished fraction after each job.
     on_result : callable, optional
-        ``on_result(index, result)`` in the parent as soon as a job finishes (to
-        write it to disk before the others end).
+        ``on_result(index, result)`` in the parent as soon as a job finishes.
+    journal : hydroelastic.studies.journal.Journal, optional
+        With ``key`` (``key(job)`` -> str): the jobs already in the journal are
+        not run (their journal rows are returned), every finished one is
+        appended to it at once (``to_journal(result)`` if given: what of a result
+        the journal keeps).
+
+    An interruption (KeyboardInterrupt, or SIGTERM turned into one by the command
+    line) terminates the local workers at once and propagates; what finished is
+    in the journal.
     """
     jobs = list(jobs)
-    order = sorted(range(len(jobs)), key=lambda k: -cost(jobs[k])) if cost else list(
-        range(len(jobs)))
     out = [None] * len(jobs)
-    done = 0
+    todo = list(range(len(jobs)))
+    if journal is not None:
+        keys = [key(job) for job in jobs]
+        todo = []
+        for k, kk in enumerate(keys):
+            row = journal.get(kk)
+            if row is None:
+                todo.append(k)
+            else:
+                out[k] = row
+    order = sorted(todo, key=lambda k: -cost(jobs[k])) if cost else todo
+    done = len(jobs) - len(todo)
 
     def finished(k, value):
         nonlocal done
         out[k] = value
         done += 1
-        if on_result is not None:
+        if on_result is not None:         # first its files, then the journal entry
             on_result(k, value)
+        if journal is not None:
+            journal.append(keys[k], value if to_journal is None else to_journal(value))
         if progress:
             progress(done / len(jobs))
 
-    client = _client(scheduler)
+    client = _client(scheduler) if order else None
     if client is not None:
         from dask.distributed import as_completed as dask_completed
         own = not hasattr(scheduler, "submit")
+        futures = {}
         try:
             futures = {client.submit(fn, jobs[k], pure=False): k for k in order}
             for fut in dask_completed(list(futures)):
                 finished(futures[fut], fut.result())
+        except BaseException:
+            client.cancel(list(futures))
+            raise
         finally:
             if own:
                 client.close()
         return out
-    if processes > 1 and len(jobs) > 1:
+    if processes > 1 and len(order) > 1:
         import multiprocessing as mp
         ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-        with ProcessPoolExecutor(max_workers=min(processes, len(jobs)), mp_context=ctx,
+        with ProcessPoolExecutor(max_workers=min(processes, len(order)), mp_context=ctx,
                                  initializer=_init_worker) as ex:
-            futures = {ex.submit(fn, jobs[k]): k for k in order}
-            for fut in as_completed(futures):
-                finished(futures[fut], fut.result())
+            try:
+                futures = {ex.submit(fn, jobs[k]): k for k in order}
+                for fut in as_completed(futures):
+                    finished(futures[fut], fut.result())
+            except BaseException:
+                _stop(ex)
+                raise
         return out
     for k in order:
         finished(k, fn(jobs[k]))

@@ -31,18 +31,27 @@ class PreparedCase:
     coarse: bool = False
 
 
+def fmu_cache(case) -> Path:
+    """Where studies build the FMUs of a case: ``<cache>/fmus/<name>_<key>`` with the
+    cache folder of :func:`hydroelastic.hydrodynamics.database.default_cache_dir`
+    (``$HYDROELASTIC_CACHE`` or ``~/.cache/hydroelastic``)."""
+    from ..hydrodynamics.database import default_cache_dir
+    return default_cache_dir() / "fmus" / f"{case.name}_{case.key()[:8]}"
+
+
 def prepare(case, structure: str, build_dir=None, force: bool = False,
             coarse: bool = False) -> PreparedCase:
     """Database and FMUs of a case for one structure (built once, then reused).
 
-    ``build_dir`` defaults to ``build/<case>``; ``coarse`` takes the coarse
+    ``build_dir`` defaults to :func:`fmu_cache` (the user's cache folder, never the
+    current folder); ``coarse`` takes the coarse
     database variant (fewer frequencies; the one shipped for ``issc_6750teu``);
     ``force`` rebuilds the FMUs (and bypasses the cache).
     """
     from ..hydrodynamics.database import load_database
     case = resolve(case)
     basis = basis_of(structure)
-    out = Path(build_dir or Path("build") / case.name)
+    out = Path(build_dir) if build_dir is not None else fmu_cache(case)
     key = (case.key(), structure, str(out.resolve()), bool(coarse))
     if not force and key in _CACHE and _CACHE[key].structure_fmu.is_file() \
             and _CACHE[key].hydro_fmu.is_file():

@@ -21,6 +21,7 @@ from orchestrator.master import MasterError, run as run_master
 from ..case import resolve
 from ..frequency_domain import response
 from ..schemes import RUN_SCHEMES, scheme
+from .journal import point_key
 from .pool import run_jobs
 from .prepare import prepare
 from .runs import PERIODS, steady_amplitudes, wave_run, wave_system
@@ -50,7 +51,7 @@ def _rao_job(job):
 
 def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: int = 2,
               scheduler=None, radiation: str = "convolution", build_dir=None,
-              progress=None) -> list:
+              progress=None, journal=None) -> list:
     """RAO points over lambda/L: the co-simulations on the pool, the FD reference beside.
 
     Returns one dict per (structure, lambda/L): ``structure``, ``lambda_over_L``,
@@ -64,6 +65,9 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
         The Hydro FMU's ``radiation_model``.
     scheduler : str or dask.distributed.Client, optional
         Run on a dask cluster instead of the local process pool.
+    journal : hydroelastic.studies.journal.Journal, optional
+        Every finished point is appended to it at once; points already in it
+        are not run again (``hydroelastic rao --resume``).
     """
     if radiation not in RADIATION:
         raise ValueError(f"radiation = {radiation!r}; allowed: convolution, state-space")
@@ -80,7 +84,10 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
             for lol in lambdas]
     weight = {"fem": 4.0}
     rows = run_jobs(_rao_job, jobs, scheduler=scheduler, processes=processes,
-                    progress=progress,
+                    progress=progress, journal=journal,
+                    key=lambda j: point_key(study="rao", case=case.key(), structure=j[1],
+                                            lambda_over_L=j[2], dt=j[3], periods=j[4],
+                                            radiation=j[5]),
                     cost=lambda j: weight.get(j[1], 1.0) / math.sqrt(j[2]))
     for row in rows:
         fd = refs[row["structure"]]
@@ -114,35 +121,50 @@ def rao_table(case, rows) -> list[dict]:
     return table
 
 
+def _convergence_point(case, structure, lambda_over_L, name, n, extrapolation, periods,
+                       prepared) -> dict:
+    """One row of the convergence table without its order: error, iterations, failure."""
+    T = 2 * math.pi / case.wave_frequency(lambda_over_L)
+    try:
+        r = wave_run(case, structure, lambda_over_L, dt=T / n, periods=periods,
+                     prepared=prepared, scheme=scheme(name, extrapolation=extrapolation))
+    except MasterError as exc:
+        LOG.warning("%s at T/%d: %s", name, n, str(exc).splitlines()[0])
+        return dict(scheme=name, steps_per_period=n, dt=T / n, error=math.inf,
+                    mean_iterations=float("nan"), failure=str(exc).splitlines()[0])
+    iters = r.results["iterations"].values if "iterations" in r.results else None
+    return dict(scheme=name, steps_per_period=n, dt=T / n,
+                error=abs(r.error("M", case.midship_section)),
+                mean_iterations=float(np.mean(iters)) if iters is not None else float("nan"),
+                failure="")
+
+
 def convergence_table(case, structure="modal", lambda_over_L=1.0,
                       steps_per_period=(10, 20, 40, 80), schemes=RUN_SCHEMES,
-                      extrapolation="linear", periods=PERIODS) -> list[dict]:
+                      extrapolation="linear", periods=PERIODS, journal=None) -> list[dict]:
     """Midship VBM error against the frequency domain, per scheme and step, with the
-    observed order log2(e(h) / e(h/2))."""
+    observed order log2(e(h) / e(h/2)); each row goes to ``journal`` as it is done."""
     case = resolve(case)
     p = prepare(case, structure)
-    omega = case.wave_frequency(lambda_over_L)
-    T = 2 * math.pi / omega
-    j = case.midship_section
     rows = []
+    for name in schemes:
+        scheme(name)                  # an unknown name fails before any run
     for name in schemes:
         prev = None
         for n in steps_per_period:
-            try:
-                r = wave_run(case, structure, lambda_over_L, dt=T / n, periods=periods,
-                             prepared=p, scheme=scheme(name, extrapolation=extrapolation))
-            except MasterError as exc:
-                LOG.warning("%s at T/%d: %s", name, n, str(exc).splitlines()[0])
-                rows.append(dict(scheme=name, steps_per_period=n, dt=T / n, error=math.inf,
-                                 order=float("nan"), mean_iterations=float("nan"),
-                                 failure=str(exc).splitlines()[0]))
-                prev = None
-                continue
-            err = abs(r.error("M", j))
-            iters = r.results["iterations"].values if "iterations" in r.results else None
-            rows.append(dict(scheme=name, steps_per_period=n, dt=T / n, error=err,
-                             order=math.log2(prev / err) if prev else float("nan"),
-                             mean_iterations=float(np.mean(iters)) if iters is not None
-                             else float("nan"), failure=""))
-            prev = err
-    return rows
+            key = point_key(study="convergence", case=case.key(), structure=structure,
+                            lambda_over_L=lambda_over_L, scheme=name, steps_per_period=n,
+                            extrapolation=extrapolation, periods=periods)
+            row = journal.get(key) if journal is not None else None
+            if row is None:
+                row = _convergence_point(case, structure, lambda_over_L, name, n,
+                                         extrapolation, periods, p)
+                if journal is not None:
+                    journal.append(key, row)
+            err = row["error"]
+            ok = not row["failure"]
+            order = math.log2(prev / err) if (prev and ok) else float("nan")
+            rows.append(dict(row, order=order))
+            prev = err if ok else None
+    return [{k: r[k] for k in ("scheme", "steps_per_period", "dt", "error", "order",
+                               "mean_iterations", "failure")} for r in rows]

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator.files import atomic_path, write_text
+
 from .settings import LAB_SCHEMES, VARIANTS, lab_scheme
 
 CSV_FIELDS = ["variant", "scheme", "steps_per_period", "dt", "ratio_by", "scale", "heave_ratio",
@@ -48,7 +50,7 @@ LEGENDS = {"stability": "green 'ok' = stable to the end; coloured 'div' = diverg
 
 
 def _write_csv(path, rows, fields):
-    with open(path, "w", newline="") as fh:
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
         w.writeheader()
         w.writerows(rows)
@@ -62,7 +64,7 @@ def write_study(result, out_dir) -> list:
     files = [_write_csv(out / "study.csv", result["rows"], CSV_FIELDS)]
     if result["thresholds"]:
         files.append(_write_csv(out / "thresholds.csv", result["thresholds"], THRESHOLD_FIELDS))
-    (out / "verdict.txt").write_text(result["verdict"] + "\n")
+    write_text(out / "verdict.txt", result["verdict"] + "\n")
     files.append(out / "verdict.txt")
     for metric in METRICS:
         files.append(heatmap(result, metric, out / f"heatmap_{metric}.png"))
@@ -130,7 +132,8 @@ def heatmap(result, metric, path):
         cb = fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.9, pad=0.02)
         cb.set_label(label, fontsize=8)
         cb.ax.tick_params(labelsize=7)
-    fig.savefig(path, dpi=130, bbox_inches="tight")
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=130, bbox_inches="tight")
     plt.close(fig)
     return Path(path)
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..journal import Journal, point_key
 from ..pool import run_jobs
 from ..prepare import prepare
 from .cells import _row, measure_threshold, reference_vbm, run_cell
@@ -90,12 +91,14 @@ def coupling_study(case, structure="modal", out_dir=None, *, schemes=DEFAULT_SCH
                    variants=VARIANTS, steps=DEFAULT_STEPS, scales=DEFAULT_SCALES,
                    ratio_by="added-mass", periods=PERIODS, processes=2, build_dir=None,
                    thresholds=True, threshold_schemes=("gs-hold", "gs-linear", "gs-quadratic"),
-                   threshold_steps=None, progress=None) -> dict:
+                   threshold_steps=None, progress=None, resume: bool = False) -> dict:
     """The grid scheme x variant x dt x scale, the stability thresholds, files.
 
     Returns ``{"rows", "thresholds", "ratios", "orders", "files", "wall_time",
     "verdict"}``; with ``out_dir`` writes ``study.csv``, ``thresholds.csv``,
-    ``heatmap_<metric>.png`` and ``verdict.txt`` there.
+    ``heatmap_<metric>.png`` and ``verdict.txt`` there, and every finished cell at
+    once to the journal ``study.jsonl`` (``resume``: the cells already there are not
+    run again).
     """
     from hydroelastic.case import resolve
     t_start = time.perf_counter()
@@ -125,9 +128,12 @@ def coupling_study(case, structure="modal", out_dir=None, *, schemes=DEFAULT_SCH
                 tjobs.append(dict(case=case, structure=structure, build_dir=build_dir, scheme=sc,
                                   steps=n, ratio_by=ratio_by, periods=periods,
                                   sdof_ratio=r_c, sdof_scale=s_c))
+    journal = None if out_dir is None else Journal(Path(out_dir) / "study.jsonl", resume)
     done = run_jobs(_job, [dict(job, kind="cell") for job in jobs]
                     + [dict(job, kind="threshold") for job in tjobs], processes=processes,
-                    progress=progress, cost=_cost)
+                    progress=progress, cost=_cost, journal=journal,
+                    key=lambda j: point_key(study="coupling", case=case.key(), **{
+                        k: v for k, v in j.items() if k not in ("case", "build_dir")}))
     rows, trows = done[:len(jobs)], done[len(jobs):]
     for r in rows:
         rr = ratios[r["scale"]]
