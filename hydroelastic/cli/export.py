@@ -42,8 +42,30 @@ def cmd_export_system(args) -> int:
     return 0
 
 
+def find_system(path) -> Path:
+    """An exported system: an ``.ssp``, an OSP-IS folder, or the ``export-system --out``
+    folder holding one ``.ssp`` (taken first) or one OSP-IS folder."""
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"--system {str(p)!r} does not exist")
+    if p.is_file() or (p / OSP_FILE).is_file() or (p / "SystemStructure.ssd").is_file():
+        return p
+    ssp = sorted(p.glob("*.ssp"))
+    osp = sorted(q for q in p.iterdir() if q.is_dir() and (q / OSP_FILE).is_file())
+    for group in (ssp, osp):      # the SSP package first (--format both writes the two)
+        if len(group) == 1:
+            return group[0]
+    found = ssp + osp
+    if not found:
+        raise FileNotFoundError(f"--system {str(p)!r} holds no exported system (an .ssp "
+                                f"package or a folder with {OSP_FILE})")
+    raise ValueError(f"--system {str(p)!r} holds {len(found)} systems "
+                     f"({', '.join(q.name for q in found)}); name one of them")
+
+
 def cmd_cosim(args) -> int:
     """Run an exported system in libcosim; optionally compare with the orchestrator."""
+    args.system = str(find_system(args.system))
     signals = args.signals.split(",") if args.signals else list(COMPARED_SIGNALS)
     r = run_libcosim(args.system, signals, n_steps=args.steps, loader=args.loader)
     n = len(r["time"])

@@ -42,7 +42,9 @@ def cmd_coupling_study(args) -> int:
 def cmd_coupling_run(args) -> int:
     """hydroelastic coupling-run: one cell of the laboratory."""
     from ..case import resolve
+    from ..studies.lab.cells import check_periods
     from ..studies.prepare import prepare
+    check_periods(args.periods)
     case = resolve(args.case)
     p = prepare(case, args.structure, args.build_dir)
     changes = {}

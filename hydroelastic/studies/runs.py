@@ -17,7 +17,8 @@ import numpy as np
 
 from ..coupling import coupled_system
 from ..frequency_domain import response
-from ..schemes import scheme as named_scheme
+from ..schemes import scheme as named_scheme, scheme_name
+from .checks import check_run
 from .prepare import prepare
 from orchestrator.fit import steady_amplitude
 from orchestrator.master import run as run_master
@@ -101,8 +102,12 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
              scheme: Scheme | str | None = None, prepared=None, out_dir=None, progress=None,
              hydro_parameters=None, structure_parameters=None) -> WaveRun:
     """Regular head wave of length lambda_over_L * L, amplitude from the case."""
+    p = prepared or prepare(case, structure)
+    omega = p.case.wave_frequency(lambda_over_L)
+    check_run(p.case, structure, p.database, [omega], dt, periods,
+              scheme_name(named_scheme(scheme)))
     system, p, omega = wave_system(case, structure, lambda_over_L, dt=dt, periods=periods,
-                                   scheme=scheme, prepared=prepared,
+                                   scheme=scheme, prepared=p,
                                    hydro_parameters=hydro_parameters,
                                    structure_parameters=structure_parameters)
     case = p.case

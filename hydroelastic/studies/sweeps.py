@@ -21,6 +21,7 @@ from orchestrator.master import MasterError, run as run_master
 from ..case import resolve
 from ..frequency_domain import response
 from ..schemes import RUN_SCHEMES, scheme
+from .checks import check_run
 from .journal import point_key
 from .pool import run_jobs
 from .prepare import prepare
@@ -78,6 +79,7 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
     for s in structures:          # build once in the parent; forked workers inherit it
         p = prepare(case, s, build_dir)
         omegas = [case.wave_frequency(lol) for lol in lambdas]
+        check_run(case, s, p.database, omegas, dt, periods, "gauss-seidel")
         fd = response(case, s, p.database, omegas)
         refs[s] = fd
     jobs = [(case, s, lol, dt, periods, radiation, build_dir) for s in structures

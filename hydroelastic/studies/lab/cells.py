@@ -64,6 +64,30 @@ def _row(variant, scheme, steps_per_period, dt, scale, ratio_by, n_steps, **chan
     return row
 
 
+def fit_window(periods: int) -> int:
+    """Whole periods of the amplitude fit window of a cell (and of the window before it
+    that the settle test compares with)."""
+    return max(1, min(4, int(periods) // 2))
+
+
+def amplitude_window_clear(periods) -> bool:
+    """Whether a cell of ``periods`` wave periods has its amplitude window after the
+    start ramp."""
+    return periods - fit_window(periods) >= RAMP_PERIODS
+
+
+def check_periods(periods) -> None:
+    """Refuse a record whose amplitude window would overlap the start ramp (the
+    ``coupling-run`` and ``coupling-study`` commands, which report amplitudes)."""
+    if isinstance(periods, bool) or int(periods) != periods or periods < 1:
+        raise ValueError(f"periods = {periods!r} must be a whole number of wave periods >= 1")
+    if not amplitude_window_clear(periods):
+        least = next(n for n in range(1, 100) if amplitude_window_clear(n))
+        raise ValueError(f"--periods {periods}: the {fit_window(periods)}-period amplitude "
+                         f"window would overlap the {RAMP_PERIODS}-period start ramp; use "
+                         f"--periods >= {least}")
+
+
 def run_cell(structure_fmu, hydro_fmu, case, *, variant: str, scheme: str | Scheme,
              steps_per_period: int, scale: float, ratio_by: str = "added-mass",
              periods: int = PERIODS, lambda_over_L: float = 1.0, reference=None,
@@ -125,10 +149,15 @@ def run_cell(structure_fmu, hydro_fmu, case, *, variant: str, scheme: str | Sche
         if it.size:
             row["mean_iterations"] = float(np.mean(it))
             row["max_iterations"] = int(np.max(it))
-    if row["status"] == "stable":
+    if row["status"] == "stable" and not amplitude_window_clear(periods):
+        # stable, but the record is too short for an amplitude after the start ramp:
+        # no VBM rather than the ramp's (status, iterations and wall time stand)
+        row["failure"] = (f"no amplitude: {periods} periods do not leave a fit window "
+                          f"after the {RAMP_PERIODS}-period ramp")
+    elif row["status"] == "stable":
         t = ds["time"].values
         sig = ds[f"structure.M[{j + 1}]"].values
-        fit = steady_amplitude(t, sig, omega, window_periods=max(1, min(4, periods // 2)))
+        fit = steady_amplitude(t, sig, omega, window_periods=fit_window(periods))
         row["vbm"], row["settled"] = fit.amplitude, fit.settled
         if reference is not None:
             row["vbm_reference"] = float(reference)

@@ -22,7 +22,7 @@ import numpy as np
 from ..journal import Journal, point_key
 from ..pool import run_jobs
 from ..prepare import prepare
-from .cells import _row, measure_threshold, reference_vbm, run_cell
+from .cells import _row, check_periods, measure_threshold, reference_vbm, run_cell
 from .linear import predicted_rho, predicted_threshold, sdof_critical_ratio
 from .ratios import mass_ratios
 from .report import write_study
@@ -105,6 +105,7 @@ def coupling_study(case, structure="modal", out_dir=None, *, schemes=DEFAULT_SCH
     case = resolve(case)
     for name in schemes:
         lab_scheme(name)
+    check_periods(periods)
     if ratio_by not in RATIO_BY:
         raise ValueError(f"ratio_by = {ratio_by!r}; allowed: {', '.join(RATIO_BY)}")
     p = prepare(case, structure, build_dir)

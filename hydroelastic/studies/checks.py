@@ -1,0 +1,175 @@
+"""Checks before a run: the step, the record length and the modal truncation.
+
+A co-simulation that is too coarse, too short or too truncated still gives a
+plausible number; these checks run before it and either refuse (a
+:class:`ValueError` that names the value and what to use instead) or log a
+warning with the estimated error.  The numbers behind them are measured
+(``docs/coupling.md``, "Scheme x step"):
+
+- the midship VBM error of the co-simulation falls as C / n^2 with n = T / dt
+  steps per wave period, C = 3.4 for Gauss-Seidel hydro first (the default),
+  3.8 for the iterative preset, about 36 for Jacobi and Gauss-Seidel structure
+  first (paper_barge, linear extrapolation); below :data:`MIN_STEPS_PER_PERIOD`
+  steps per period the wave itself is not resolved and the run is refused;
+- the steady amplitude is fitted over the last ``window`` periods and the settle
+  test compares it with the ``window`` periods before: both windows must lie after
+  the start ramp;
+- modal truncation: the quasi-static and dynamic contribution of the modes the
+  modal structure leaves out is estimated by the dry (hydrostatic foundation
+  only) frequency response of the modal model against the FE model of the same
+  case under the wave's Froude-Krylov line load rho g b(x) A cos(k (x - L/2)),
+  as a fraction of the peak VBM along the hull (:func:`truncation_estimate`).
+"""
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+LOG = logging.getLogger(__name__)
+
+#: below this many steps per wave period a run is refused
+MIN_STEPS_PER_PERIOD = 8
+#: below this many a warning gives the estimated error
+WARN_STEPS_PER_PERIOD = 20
+#: C of the error C / n^2 of the midship VBM, per scheme preset (measured, paper_barge)
+ERROR_CONSTANT = {"gauss-seidel": 3.4, "gs-linear": 3.4, "iterative": 3.8, "jacobi": 36.0,
+                  "jacobi-linear": 36.0, "gauss-seidel-reverse": 36.0}
+#: relative modal-vs-FE difference of the midship VBM above which a modal run warns
+TRUNCATION_TOLERANCE = 0.05
+
+
+def check_step(omega: float, dt: float, scheme_name: str = "gauss-seidel",
+               where: str = "") -> float:
+    """Refuse a step that does not resolve the wave; warn with the estimated error of a
+    coarse one.  Returns the steps per period n = T / dt."""
+    T = 2 * math.pi / omega
+    if not (dt > 0 and math.isfinite(dt)):
+        raise ValueError(f"{where}dt = {dt} s must be a finite number > 0")
+    n = T / dt
+    if n < MIN_STEPS_PER_PERIOD * (1 - 1e-9):
+        raise ValueError(
+            f"{where}dt = {dt:g} s resolves the wave period T = {T:.4g} s with {n:.2g} steps; "
+            f"at least {MIN_STEPS_PER_PERIOD} are needed (dt <= {T / MIN_STEPS_PER_PERIOD:.4g} "
+            f"s); the default dt = T/50 = {T / 50:.4g} s keeps the VBM error near 1e-3")
+    if n < WARN_STEPS_PER_PERIOD:
+        C = ERROR_CONSTANT.get(scheme_name)
+        est = f"about {C / n ** 2:.1%}" if C else "above 1 %"
+        LOG.warning("%sdt = %.4g s is T/%.3g of the wave period T = %.4g s: the midship VBM "
+                    "error is %s (it falls as 1/n^2; T/50 gives ~0.1 %%)", where, dt, n, T, est)
+    return n
+
+
+def check_record(omega: float, periods: float, ramp_periods: float, window: int,
+                 what: str = "--t-end") -> None:
+    """The record must hold the start ramp and the two fit windows after it."""
+    need = ramp_periods + 2 * window
+    if periods < need * (1 - 1e-9):
+        T = 2 * math.pi / omega
+        raise ValueError(
+            f"{what}: a record of {periods:.3g} wave periods ({periods * T:.4g} s) cannot give "
+            f"a steady amplitude: it needs the {ramp_periods:g}-period start ramp and two "
+            f"{window}-period fit windows after it, at least {need:g} periods "
+            f"({need * T:.4g} s)")
+
+
+def check_resolved_modes(model, omega: float, dt: float, where: str = "") -> None:
+    """Warn when a wet mode that the wave excites dynamically (omega_n <= 3 omega) is
+    sampled with fewer than 10 steps per period of that mode."""
+    wet = getattr(model, "wet_omega", None)
+    if wet is None:
+        return
+    for k, w_n in enumerate(np.asarray(wet)):
+        if omega < w_n <= 3 * omega and 2 * math.pi / w_n < 10 * dt:
+            LOG.warning("%swet mode %d (%.3g rad/s) is within 3x the wave frequency and dt = "
+                        "%.4g s samples its period %.4g s with %.2g steps: its dynamic response "
+                        "is under-resolved; use dt <= %.4g s", where, k + 1, w_n, dt,
+                        2 * math.pi / w_n, 2 * math.pi / w_n / dt, 2 * math.pi / w_n / 10)
+
+
+_MODELS: dict = {}
+
+
+def _model(case, kind):
+    """The dry structure model of a case (cached per process: a sweep asks per frequency)."""
+    from ..structure import structure_from_case
+    key = (case.key(), kind)
+    if key not in _MODELS:
+        _MODELS[key] = structure_from_case(case, kind)
+    return _MODELS[key]
+
+
+def wet_model(case, structure: str, database):
+    """The structure model with the database's A_inf (its wet modes), cached per process."""
+    from ..structure import structure_from_case
+    key = (case.key(), structure, database.attrs.get("database_key"))
+    if key not in _MODELS:
+        A_inf = np.asarray(database["added_mass_inf"].transpose(
+            "influenced_dof", "radiating_dof").values, float)
+        _MODELS[key] = structure_from_case(case, structure, database.attrs.get("basis_kind"),
+                                           added_mass_inf=A_inf)
+    return _MODELS[key]
+
+
+def check_run(case, structure: str, database, omegas, dt, periods, scheme_name: str,
+              ramp_periods: float = 3, window: int = 4) -> None:
+    """Every check of a regular-wave run or sweep, before the first co-simulation:
+    :func:`check_step` and :func:`check_record` at each wave frequency, the resolution of
+    the dynamically excited wet modes, and the modal truncation (modal structure)."""
+    model = wet_model(case, structure, database)
+    for omega in np.atleast_1d(omegas):
+        T = 2 * math.pi / float(omega)
+        h = T / 50 if dt is None else float(dt)
+        where = f"wave {float(omega):.4g} rad/s (T = {T:.4g} s): "
+        check_step(float(omega), h, scheme_name, where)
+        check_record(float(omega), periods, ramp_periods, window,
+                     "--t-end" if dt is None else "--t-end / --dt")
+        check_resolved_modes(model, float(omega), h, where)
+    if structure == "modal":
+        check_truncation(case, omegas)
+
+
+def truncation_estimate(case, omega: float) -> float:
+    """max_x | |M_modal| - |M_FE| | / max_x |M_FE| over the output sections: the VBM
+    amplitudes of the dry frequency responses (hydrostatic foundation, no added mass) of
+    the modal and the FE model under the wave's Froude-Krylov line load.  Measured on
+    paper_barge (6 elastic modes): 0.10 at lambda/L = 0.3, 0.012 at 0.5, < 0.002 from
+    0.7 up; with EI = 1e9 N m2 0.82 at lambda/L = 1 (the co-simulated modal VBM is 3.7x
+    below the FE one there)."""
+    from ..structure import beam_from_case
+    beam = beam_from_case(case)
+    k = case.wave_number(omega)
+    x = np.linspace(case.x_aft, case.x_fore, 801)
+    w = np.full_like(x, x[1] - x[0])
+    w[[0, -1]] *= 0.5
+    f = case.rho * case.g * beam.b(x) * case.wave_amplitude * np.exp(
+        1j * k * (x - case.length / 2))
+    out = []
+    for kind in ("modal", "fem"):
+        model = _model(case, kind)
+        F = model.basis(x) @ (w * f)
+        out.append(np.abs(model.frequency_response(omega, F)["M"]))
+    scale = float(np.max(out[1]))
+    return float(np.max(np.abs(out[0] - out[1])) / scale) if scale > 0 else 0.0
+
+
+def check_truncation(case, omegas, where: str = "") -> float:
+    """Warn (once) when the modal structure's truncation error estimate exceeds the
+    tolerance at any of the wave frequencies, or when a wave reaches the highest retained
+    dry mode.  Returns the largest estimate."""
+    omegas = [float(w) for w in np.atleast_1d(omegas)]
+    est = [truncation_estimate(case, w) for w in omegas]
+    worst = int(np.argmax(est))
+    if est[worst] > TRUNCATION_TOLERANCE:
+        LOG.warning("%smodal truncation: with %d elastic modes the modal structure's VBM "
+                    "differs from the FE model's by an estimated %.1f%% of the peak VBM at "
+                    "omega = %.4g rad/s (dry response to the wave load); raise "
+                    "structure.n_elastic_modes in the case or use --structure fem", where, case.n_elastic_modes,
+                    100 * est[worst], omegas[worst])
+    top = float(np.max(_model(case, "modal").dry_elastic_frequencies))
+    if max(omegas) >= top:
+        LOG.warning("%sthe wave frequency %.4g rad/s reaches the highest retained dry mode "
+                    "(%.4g rad/s): the modal model has no mode above the excitation; raise "
+                    "structure.n_elastic_modes or use --structure fem", where, max(omegas), top)
+    return est[worst]
