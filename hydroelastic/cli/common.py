@@ -104,19 +104,23 @@ def out_file(path, suffix: str) -> Path:
 
 
 class Bar:
-    """A tqdm progress bar driven by fractions."""
+    """A tqdm progress bar driven by fractions; it appears with the first progress (so a
+    command refused by its checks prints its error line alone)."""
 
     def __init__(self, desc):
-        from tqdm import tqdm
-        self.bar = tqdm(total=1000, desc=desc, leave=False, file=sys.stderr,
-                        bar_format="{l_bar}{bar}| {elapsed}<{remaining}")
+        self.desc, self.bar = desc, None
 
     def __call__(self, fraction):
+        if self.bar is None:
+            from tqdm import tqdm
+            self.bar = tqdm(total=1000, desc=self.desc, leave=False, file=sys.stderr,
+                            bar_format="{l_bar}{bar}| {elapsed}<{remaining}")
         n = int(1000 * min(max(fraction, 0.0), 1.0))
         self.bar.update(n - self.bar.n)
 
     def close(self):
-        self.bar.close()
+        if self.bar is not None:
+            self.bar.close()
 
 
 def write_csv(path, rows) -> Path:

@@ -7,7 +7,8 @@ import time
 from pathlib import Path
 
 from ..schemes import DEFAULT_SCHEME, RUN_SCHEMES
-from .common import (Bar, add_case, add_structure, lambdas, out_file, out_folder, positive_float,
+from .common import (Bar, add_case, add_structure, ints, lambdas, out_file, out_folder,
+                     positive_float,
                      positive_int, write_csv)
 
 EXTRAPOLATIONS = ["hold", "linear", "quadratic"]

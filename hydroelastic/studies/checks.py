@@ -36,6 +36,10 @@ WARN_STEPS_PER_PERIOD = 20
 #: C of the error C / n^2 of the midship VBM, per scheme preset (measured, paper_barge)
 ERROR_CONSTANT = {"gauss-seidel": 3.4, "gs-linear": 3.4, "iterative": 3.8, "jacobi": 36.0,
                   "jacobi-linear": 36.0, "gauss-seidel-reverse": 36.0}
+#: the most steps of one run (about 30 min at 3000 steps/s, ~2 GB of records at 47 signals)
+MAX_STEPS = 5_000_000
+#: the most points of one sweep
+MAX_POINTS = 2000
 #: relative modal-vs-FE difference of the midship VBM above which a modal run warns
 TRUNCATION_TOLERANCE = 0.05
 
@@ -62,8 +66,17 @@ def check_step(omega: float, dt: float, scheme_name: str = "gauss-seidel",
 
 
 def check_record(omega: float, periods: float, ramp_periods: float, window: int,
-                 what: str = "--t-end") -> None:
-    """The record must hold the start ramp and the two fit windows after it."""
+                 what: str = "--t-end", dt: float | None = None) -> None:
+    """The record must hold the start ramp and the two fit windows after it, in at most
+    :data:`MAX_STEPS` steps."""
+    T = 2 * math.pi / omega
+    if not (periods > 0 and math.isfinite(periods)):
+        raise ValueError(f"{what}: the record length must be a finite number > 0")
+    if dt is not None and periods * T / dt > MAX_STEPS:
+        raise ValueError(f"{what}: {periods * T:.4g} s at dt = {dt:.4g} s is "
+                         f"{periods * T / dt:.3g} steps, more than the {MAX_STEPS:.0e} one run "
+                         f"may take (records of ~{MAX_STEPS * 47 * 8 / 1e9:.0f} GB); split it "
+                         f"or use a longer step")
     need = ramp_periods + 2 * window
     if periods < need * (1 - 1e-9):
         T = 2 * math.pi / omega
@@ -118,13 +131,16 @@ def check_run(case, structure: str, database, omegas, dt, periods, scheme_name: 
     :func:`check_step` and :func:`check_record` at each wave frequency, the resolution of
     the dynamically excited wet modes, and the modal truncation (modal structure)."""
     model = wet_model(case, structure, database)
+    if len(np.atleast_1d(omegas)) > MAX_POINTS:
+        raise ValueError(f"{len(np.atleast_1d(omegas))} wave frequencies in one sweep; at most "
+                         f"{MAX_POINTS} (split the sweep)")
     for omega in np.atleast_1d(omegas):
         T = 2 * math.pi / float(omega)
         h = T / 50 if dt is None else float(dt)
         where = f"wave {float(omega):.4g} rad/s (T = {T:.4g} s): "
         check_step(float(omega), h, scheme_name, where)
         check_record(float(omega), periods, ramp_periods, window,
-                     "--t-end" if dt is None else "--t-end / --dt")
+                     "--t-end" if dt is None else "--t-end / --dt", dt=h)
         check_resolved_modes(model, float(omega), h, where)
     if structure == "modal":
         check_truncation(case, omegas)

@@ -47,6 +47,12 @@ def read_scatter(path) -> list[dict]:
                          f"(needed: {', '.join(need)}; optional gamma, spectrum, seed, name)")
     out = []
     for k, r in enumerate(rows):
+        extra = len(r.get(None) or [])
+        missing = sum(v is None for c, v in r.items() if c is not None)
+        if extra or missing:
+            n_head = len([c for c in r if c is not None])
+            raise ValueError(f"scatter file {path}, row {k + 2} has {n_head + extra - missing} "
+                             f"fields; the header has {n_head}")
         try:
             s = dict(Hs=float(r["Hs"]), Tp=float(r["Tp"]), heading_deg=float(r["heading_deg"]),
                      duration_s=float(r["duration_s"]),

@@ -1,0 +1,172 @@
+"""The command line under hostile input: one line naming what is wrong, the right exit
+status (2 usage, 1 runtime failure), never a traceback, nothing written where it does not
+belong.  In-process through ``hydroelastic.cli.main`` (argparse errors exit 2 with their
+usage line); a few through a subprocess, as a user runs them."""
+import subprocess
+import sys
+
+import pytest
+
+from hydroelastic.cli import main
+
+SCATTER_HEAD = "Hs,Tp,heading_deg,duration_s,name\n"
+
+
+def _main(argv, capsys):
+    try:
+        code = main(argv)
+    except SystemExit as exc:          # argparse: usage errors
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _check(argv, capsys, status, *needles):
+    code, out, err = _main(argv, capsys)
+    assert code == status, (code, err[-1500:])
+    assert "Traceback" not in err + out
+    for n in needles:
+        assert n in err, (n, err[-1500:])
+    return err
+
+
+@pytest.fixture
+def afile(tmp_path):
+    f = tmp_path / "a_file.txt"
+    f.write_text("x")
+    return f
+
+
+def _scatter(tmp_path, body):
+    f = tmp_path / "scatter.csv"
+    f.write_text(body)
+    return str(f)
+
+
+# --- options: numbers, lists, files ------------------------------------------------------
+@pytest.mark.parametrize("argv, needle", [
+    (["run", "--dt", "0"], "--dt: 0 must be a finite number > 0"),
+    (["run", "--dt", "-1"], "--dt: -1 must be a finite number > 0"),
+    (["run", "--dt", "nan"], "--dt: nan must be a finite number > 0"),
+    (["run", "--dt", "abc"], "--dt: 'abc' is not a number"),
+    (["run", "--t-end", "-5"], "--t-end: -5 must be"),
+    (["run", "--lambda-over-L", "0"], "--lambda-over-L: 0 must be"),
+    (["run", "--scheme", "bogus"], "invalid choice: 'bogus'"),
+    (["run", "--structure", "beam"], "invalid choice: 'beam'"),
+    (["rao", "--processes", "0"], "--processes: 0 must be an integer >= 1"),
+    (["modes", "--n-modes", "0"], "--n-modes: 0 must be an integer >= 1"),
+    (["modes", "--elements", "x"], "--elements: 'x' is not an integer"),
+    (["coupling-run", "--scheme", "bogus"], "invalid choice: 'bogus'"),
+    (["coupling-run", "--steps", "0"], "--steps: 0 must be"),
+    (["export-system", "--format", "fmi3"], "invalid choice: 'fmi3'"),
+    (["sea-states", "--scatter", "x.csv", "--dt", "0"], "--dt: 0 must be"),
+    (["frobnicate"], "invalid choice: 'frobnicate'"),
+])
+def test_bad_option_values(capsys, argv, needle):
+    _check(argv, capsys, 2, needle)
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("1:2:0", "count an integer >= 1"), ("1:2:x", "first:last:count"),
+    ("a,b", "first:last:count"), ("0,1", "lambda/L = 0.0 must be"),
+    ("-1:2:3", "lambda/L = -1.0 must be"), ("1,inf", "lambda/L = inf must be"),
+])
+def test_bad_lambda_lists(capsys, tmp_path, text, needle):
+    _check(["rao", f"--lambda-over-L={text}", "--out", str(tmp_path / "o")], capsys, 2, needle)
+    _check(["reference", f"--lambda-over-L={text}", "--out", str(tmp_path / "o")], capsys, 2,
+           needle)
+
+
+def test_out_naming_a_file_or_a_folder(capsys, tmp_path, afile):
+    for cmd in (["run"], ["rao"], ["reference"], ["coupling-study"]):
+        _check(cmd + ["--out", str(afile)], capsys, 2, "is a file; give a folder")
+    _check(["modes", "--out", str(tmp_path)], capsys, 2, "is a folder; give a file name")
+    _check(["database", "--out", str(tmp_path)], capsys, 2, "is a folder")
+    _check(["convergence", "--out", str(tmp_path)], capsys, 2, "is a folder")
+    assert not list(tmp_path.glob("*.tmp*")) and not list(tmp_path.glob(".*partial*"))
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["convergence", "--steps", "0"], "every value must be >= 2"),
+    (["convergence", "--steps", "20,x"], "comma list of integers"),
+    (["convergence", "--schemes", "bogus", "--steps", "20"], "scheme 'bogus'; allowed"),
+    (["coupling-study", "--scales", "0"], "every scale must be > 0"),
+    (["coupling-study", "--scales", "a"], "comma list of numbers"),
+    (["coupling-study", "--variants", "both"], "--variants: 'both'"),
+    (["coupling-study", "--steps", "0"], "every value must be >= 1"),
+    (["coupling-study", "--schemes", "gs-bogus"], "scheme 'gs-bogus'"),
+    (["coupling-run", "--periods", "4"], "use --periods >= 5"),
+])
+def test_bad_study_grids(capsys, tmp_path, argv, needle):
+    out = ["--out", str(tmp_path / "o")] if argv[0] == "coupling-study" else []
+    _check(argv + out, capsys, 2, needle)
+
+
+# --- cases -------------------------------------------------------------------------------
+def test_case_that_is_a_folder_or_missing(capsys, tmp_path):
+    err = _check(["modes", "--case", str(tmp_path)], capsys, 2)
+    assert str(tmp_path) in err
+    _check(["modes", "--case", str(tmp_path / "none.toml")], capsys, 2, "does not exist")
+    _check(["modes", "--case", "no_such_case"], capsys, 2, "neither a built-in case")
+
+
+# --- the step and the record against the physics -------------------------------------------
+@pytest.mark.parametrize("argv, needle", [
+    (["run", "--structure", "modal", "--dt", "20"], "at least 8 are needed"),
+    (["run", "--structure", "modal", "--dt", "2"], "at least 8 are needed"),
+    (["run", "--structure", "modal", "--t-end", "30"], "cannot give a steady amplitude"),
+    (["run", "--structure", "modal", "--t-end", "1e9"], "more than the 5e+06 one run may take"),
+    (["rao", "--structure", "modal", "--dt", "10", "--lambda-over-L", "0.5,1"],
+     "at least 8 are needed"),
+    (["rao", "--structure", "modal", "--lambda-over-L", "0.3:3:5000"], "at most 2000"),
+])
+def test_steps_and_records_are_checked_before_the_run(capsys, tmp_path, argv, needle):
+    _check(argv + ["--out", str(tmp_path / "o")], capsys, 2, needle)
+    assert not list((tmp_path / "o").glob("*.nc"))        # refused before any run
+
+
+def test_a_coarse_step_warns_with_the_estimated_error(capsys, tmp_path, caplog):
+    code, out, err = _main(["run", "--structure", "modal", "--dt", "1.0",
+                            "--out", str(tmp_path / "o")], capsys)
+    assert code == 0
+    text = caplog.text + err
+    assert "T/13.5" in text and "midship VBM error is about 1.9%" in text
+
+
+# --- sea-state batches: every row checked before the first runs ----------------------------
+@pytest.mark.parametrize("body, needle", [
+    (SCATTER_HEAD + "3,10,180,200,a\n3,10,90,200,b\n", "sea state 'b' (row 3 of scatter.csv): "
+                                                      "heading_deg = 90.0 is not in the database"),
+    (SCATTER_HEAD + "3,10,180,200,a\n3,1,180,200,b\n", "'b' (row 3 of scatter.csv): Tp = 1.0 s"),
+    (SCATTER_HEAD + "nan,10,180,200,a\n", "row 2: Hs = nan must be a finite number > 0"),
+    (SCATTER_HEAD + "3,10,nan,200,a\n", "row 2: heading_deg = nan must be a finite angle"),
+    (SCATTER_HEAD + "3,10,180,200,a\n3,11,180,200,a\n", "name(s) a used twice"),
+    (SCATTER_HEAD + "3,10,180,30,a\n", "duration_s = 30.0 s is shorter"),
+    (SCATTER_HEAD + "3,ten,180,200,a\n", "row 2: could not convert"),
+    ("Hs,Tp\n1,2\n", "missing column(s) heading_deg, duration_s"),
+    ("", "holds no sea state"),
+    (SCATTER_HEAD + "3,10,180,200,a,extra\n", "row 2 has 6 fields; the header has 5"),
+    (SCATTER_HEAD + "3,10,180\n", "row 2 has 3 fields; the header has 5"),
+])
+def test_bad_scatter_rows(capsys, tmp_path, body, needle):
+    _check(["sea-states", "--scatter", _scatter(tmp_path, body), "--out",
+            str(tmp_path / "o")], capsys, 2, needle)
+    assert not list((tmp_path / "o").glob("vbm_*"))      # nothing ran
+
+
+def test_missing_scatter_and_systems(capsys, tmp_path):
+    _check(["sea-states", "--scatter", str(tmp_path / "none.csv")], capsys, 2, "does not exist")
+    _check(["cosim", "--system", str(tmp_path / "none")], capsys, 2, "does not exist")
+    _check(["cosim", "--system", str(tmp_path)], capsys, 2, "holds no exported system")
+
+
+# --- as a user runs it -----------------------------------------------------------------------
+def test_version_and_no_traceback_in_a_subprocess(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "hydroelastic", "--version"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.startswith("hydroelastic ")
+    r = subprocess.run([sys.executable, "-m", "hydroelastic", "run", "--dt", "20",
+                        "--structure", "modal", "--out", str(tmp_path / "o")], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.strip().count("\n") == 0 and r.stderr.startswith("error: ")
