@@ -11,12 +11,32 @@ What pythonfmu lacks and every FMU here needs:
 - units and a complete model structure (InitialUnknowns) in the
   modelDescription, and explicit variabilities, so that
   ``fmpy.validation.validate_fmu`` reports no problem;
-- an error contract: any exception in a callback (:class:`ModelError` for
-  the ones the FMU raises itself) is logged through the FMI logger with its
-  message and turned into an fmi2Error status (never a crash, never NaN
-  outputs);
-- full state save/restore (``fmi2GetFMUstate``) of the physics core, which
-  pythonfmu does not know about (it only restores registered variables).
+- the FMI life cycle (instantiated, initialisation mode, step mode,
+  terminated) and a clock: a call out of order, a set of a variable that may
+  not be set then (an output, a fixed parameter after initialisation), an
+  unknown value reference or a ``doStep`` whose communication point is not
+  the FMU's time is *refused* (:meth:`HydroelasticSlave._refuse`): nothing
+  changes, a one-line error message goes to the FMI log, and the instance
+  stays usable;
+- an error contract: a failure of the model (:class:`ModelError`, or any
+  exception of the physics core) is logged through the FMI logger with its
+  message; in ``exitInitializationMode`` (a parameter out of its range, a
+  model that cannot be built) it is a fatal status, in ``doStep`` a discard
+  status after which every later step is refused too (never NaN outputs);
+- full state save/restore (``fmi2GetFMUstate``) of the physics core and the
+  clock, which pythonfmu does not know about (it only restores registered
+  variables);
+- no reference cycle through the slave (the getters and setters hold it
+  weakly), so that ``fmi2FreeInstance`` releases its arrays at once.
+
+Which status a refusal can return is set by pythonfmu 0.7's C++ wrapper: a
+Python exception becomes ``fmi2Fatal`` (and the wrapper then drops the Python
+instance), and only ``doStep`` has a non-fatal failure (``False``:
+``fmi2Discard``); every other call returns ``fmi2OK`` unless it raises.  A
+refused ``doStep`` therefore returns fmi2Discard; any other refused call
+returns fmi2OK with its error message in the log, and the next ``doStep`` is
+refused (fmi2Discard, naming it), so that a master that does not read the log
+still stops; the ``doStep`` after that proceeds.
 
 Configuration baked at build time is read from ``<resources>/config.json``
 and ``<resources>/data.npz``.
@@ -26,6 +46,8 @@ from __future__ import annotations
 import copy
 import json
 import math
+import sys
+import weakref
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
 
@@ -36,6 +58,15 @@ from pythonfmu.variables import Boolean, Integer, Real
 
 from .variables import BOOL, CONFIG, INT, PAR, UNIT_BASE, violation
 
+#: the FMI 2 co-simulation states of an instance (fmi2Reset makes a new instance)
+INSTANTIATED, INITIALISATION, STEPPING, TERMINATED = (
+    "instantiated state", "initialisation mode", "step mode", "terminated state")
+#: doStep(t, h) is refused unless |t - the FMU's time| <= TIME_TOLERANCE * max(1, |t|)
+TIME_TOLERANCE = 1e-9
+_KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
+_UNSET = {"Real": math.nan, "Integer": 0, "Boolean": False}
+_SETTABLE = (Fmi2Causality.input, Fmi2Causality.parameter)
+
 
 class ModelError(RuntimeError):
     """An error raised inside an FMU: logged, and returned as an error status.
@@ -44,8 +75,17 @@ class ModelError(RuntimeError):
     call failed (which carries this message from the FMU's log)."""
 
 
+def _weak_accessors(ref, attr, index=None):
+    """Getter and setter of ``attr`` (or of its element ``index``) of the object that the
+    weak reference ``ref`` points to: no reference cycle through the slave."""
+    if index is None:
+        return (lambda: getattr(ref(), attr)), (lambda v: setattr(ref(), attr, v))
+    return ((lambda: float(getattr(ref(), attr)[index])),
+            (lambda v: getattr(ref(), attr).__setitem__(index, v)))
+
+
 class HydroelasticSlave(Fmi2Slave):
-    """Base class: config loading, array variables, units, errors, state."""
+    """Base class: config loading, array variables, units, life cycle, errors, state."""
 
     description = ""
 
@@ -54,13 +94,22 @@ class HydroelasticSlave(Fmi2Slave):
         self.author = "hydroelastic toolkit"
         self.license = "MIT"
         self._units = {}
-        self._array_vr = {}          # value reference -> (array attribute, index, settable)
-        self._plans = {}             # tuple of value references -> exchange plan
+        self._array_vr = {}          # value reference -> (array attribute, index)
+        self._plans = {}             # (type, setting, value references) -> exchange plan
         self._failed = None
         self._limits = {}            # variable name -> (min, max) of modelDescription.xml
         self._parameters = []        # (table row, variable name, array index, unit)
+        self._rows = {}              # value reference of a parameter -> (row, index, unit)
         self._context = {}
+        self._mode = INSTANTIATED
+        self._time = 0.0             # the FMU's time: the communication point of the next doStep
+        self._start_time = 0.0       # fmi2SetupExperiment's startTime
+        self._refused = []           # calls refused since the last doStep (see _refuse)
         res = Path(self.resources) if self.resources else None
+        if self.resources:
+            # pythonfmu inserts the resources folder into sys.path at every instantiation
+            while sys.path.count(self.resources) > 1:
+                sys.path.remove(self.resources)
         self.config = {}
         self.data = {}
         if res is not None and (res / "config.json").exists():
@@ -90,6 +139,7 @@ class HydroelasticSlave(Fmi2Slave):
                                  f"the adapter does not give")
             return ctx[key]
 
+        ref = weakref.ref(self)
         for row in table:
             if row.only and not need(row.only, row):
                 continue
@@ -108,37 +158,38 @@ class HydroelasticSlave(Fmi2Slave):
                          else [row.unit] * n)
                 setattr(self, row.name, np.array(np.broadcast_to(
                     np.asarray(start, dtype=float), (n,))))
-                self._register_array(row, n, causality, variability, units, limits)
+                self._register_array(ref, row, n, causality, variability, units, limits)
                 continue
             kind = {INT: Integer, BOOL: Boolean}.get(row.type, Real)
             setattr(self, row.name, {INT: int, BOOL: bool}.get(row.type, float)(start))
-            self.register_variable(kind(row.name, causality=causality, variability=variability,
-                                        description=row.description))
+            getter, setter = _weak_accessors(ref, row.name)
+            var = kind(row.name, causality=causality, variability=variability,
+                       description=row.description, getter=getter, setter=setter)
+            self.register_variable(var)
             if row.unit is not None:
                 self._units[row.name] = row.unit
-            self._declare(row, row.name, None, row.unit, limits)
+            self._declare(row, var, None, row.unit, limits)
         self._context.update(ctx)
 
-    def _register_array(self, row, n, causality, variability, units, limits):
+    def _register_array(self, ref, row, n, causality, variability, units, limits):
         attr = row.name
-        settable = causality in (Fmi2Causality.input, Fmi2Causality.parameter)
+        settable = causality in _SETTABLE
         for i in range(n):
-            vname = f"{attr}[{i + 1}]"
-            getter = (lambda i=i: float(getattr(self, attr)[i]))
-            setter = (lambda v, i=i: getattr(self, attr).__setitem__(i, v)) if settable else None
-            var = Real(vname, causality=causality, variability=variability,
+            getter, setter = _weak_accessors(ref, attr, i)
+            var = Real(f"{attr}[{i + 1}]", causality=causality, variability=variability,
                        description=row.description.format(i=i + 1), getter=getter,
-                       setter=setter)
+                       setter=setter if settable else None)
             self.register_variable(var)
-            self._array_vr[var.value_reference] = (attr, i, settable)
-            self._units[vname] = units[i]
-            self._declare(row, vname, i, units[i], limits)
+            self._array_vr[var.value_reference] = (attr, i)
+            self._units[var.name] = units[i]
+            self._declare(row, var, i, units[i], limits)
 
-    def _declare(self, row, vname, index, unit, limits):
+    def _declare(self, row, var, index, unit, limits):
         if any(x is not None for x in limits):
-            self._limits[vname] = limits
+            self._limits[var.name] = limits
         if row.causality == PAR:
-            self._parameters.append((row, vname, index, unit))
+            self._parameters.append((row, var.name, index, unit))
+            self._rows[var.value_reference] = (row, index, unit)
 
     def _unit_context(self):
         cfg = self.config
@@ -158,61 +209,133 @@ class HydroelasticSlave(Fmi2Slave):
             if msg:
                 raise ModelError(msg)
 
-    # --- fast exchange -------------------------------------------------------
+    # --- exchange ------------------------------------------------------------
     # pythonfmu calls get_real / set_real with the list of value references of
     # one fmi2GetReal / fmi2SetReal and loops over them in Python (a lambda and a
     # float() per variable: ~1 us each, 120 variables per step for the FE
     # structure).  For value references that are elements of registered arrays
     # the exchange is done per array with numpy fancy indexing, from a plan
-    # cached per value-reference list; anything else takes pythonfmu's path.
-    def _plan(self, vrs, setting):
-        key = (setting, tuple(vrs))
+    # cached per value-reference list, which also holds what is refused in it
+    # (unknown value references, wrong types, variables that cannot be set).
+    def _plan(self, vrs, kind, setting):
+        key = (kind, setting, tuple(vrs))
         plan = self._plans.get(key)
         if plan is None:
-            groups, other = {}, []
-            for pos, vr in enumerate(key[1]):
-                entry = self._array_vr.get(vr)
-                if entry is None or (setting and not entry[2]):
-                    var = self.vars.get(vr)
-                    if var is None or not isinstance(var, Real) or (
-                            setting and var.setter is None):
-                        plan = False        # pythonfmu's path raises the proper error
-                        break
-                    other.append((pos, var))
-                    continue
-                groups.setdefault(entry[0], ([], []))
-                groups[entry[0]][0].append(entry[1])
-                groups[entry[0]][1].append(pos)
-            else:
-                plan = ([(attr, np.array(idx, dtype=np.intp), np.array(pos, dtype=np.intp))
-                         for attr, (idx, pos) in groups.items()], other)
             if len(self._plans) > 64:
                 self._plans.clear()
-            self._plans[key] = plan
+            plan = self._plans[key] = self._make_plan(key[2], kind, setting)
         return plan
 
-    def get_real(self, vrs):
-        plan = self._plan(vrs, False)
-        if not plan:
-            return super().get_real(vrs)
-        arrays, other = plan
-        out = np.empty(len(vrs))
-        for attr, idx, pos in arrays:
-            out[pos] = getattr(self, attr)[idx]
+    def _make_plan(self, vrs, kind, setting):
+        """(refusal or None, [(array, indices, positions)], [(position, variable)],
+        [(position, parameter)]) of one get or set of the value references vrs."""
+        groups, other, params, bad = {}, [], [], []
+        for pos, vr in enumerate(vrs):
+            var = self.vars.get(vr)
+            if var is None:
+                bad.append(f"value reference {vr} is not a variable of this FMU (it has "
+                           f"0 .. {len(self.vars) - 1})")
+                continue
+            if not isinstance(var, _KINDS[kind]):
+                bad.append(f"{var.name} (value reference {vr}) is not of type {kind}")
+                continue
+            if setting and var.causality not in _SETTABLE:
+                bad.append(f"{var.name} is a{'n' if var.causality.name[0] in 'aeiou' else ''} "
+                           f"{var.causality.name}: only inputs and parameters can be set")
+                continue
+            if setting and var.causality == Fmi2Causality.parameter:
+                params.append((pos, var))
+            entry = self._array_vr.get(vr)
+            if entry is not None and kind == "Real":
+                idx, at = groups.setdefault(entry[0], ([], []))
+                idx.append(entry[1])
+                at.append(pos)
+            else:
+                other.append((pos, var))
+        why = None
+        if bad:
+            why = bad[0] + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else "")
+        arrays = [(attr, np.array(idx, dtype=np.intp), np.array(at, dtype=np.intp))
+                  for attr, (idx, at) in groups.items()]
+        return why, arrays, other, params
+
+    def _get(self, vrs, kind):
+        why, arrays, other, _ = self._plan(vrs, kind, False)
+        if why:
+            self._refuse(f"fmi2Get{kind}", f"{why}; {_UNSET[kind]} returned for it")
+        if kind == "Real":
+            out = np.full(len(vrs), math.nan) if why else np.empty(len(vrs))
+            for attr, idx, pos in arrays:
+                out[pos] = getattr(self, attr)[idx]
+            for pos, var in other:
+                out[pos] = float(var.getter())
+            return out.tolist()
+        cast = int if kind == "Integer" else bool
+        out = [_UNSET[kind]] * len(vrs)
         for pos, var in other:
-            out[pos] = float(var.getter())
-        return out.tolist()
+            out[pos] = cast(var.getter())
+        return out
+
+    def _set(self, vrs, values, kind):
+        why, arrays, other, params = self._plan(vrs, kind, True)
+        if why is None and self._mode == TERMINATED:
+            why = "the instance is terminated"
+        if why is None and params and self._mode == STEPPING:
+            why = self._check_late_parameters(params, values)
+        if why:
+            return self._refuse(f"fmi2Set{kind}", f"{why}; nothing was set")
+        if arrays:
+            vals = np.asarray(values, dtype=float)
+            for attr, idx, pos in arrays:
+                getattr(self, attr)[idx] = vals[pos]
+        cast = {"Real": float, "Integer": int, "Boolean": bool}[kind]
+        for pos, var in other:
+            var.setter(cast(values[pos]))
+        return True
+
+    def _check_late_parameters(self, params, values):
+        """Why setting these parameters after initialisation is refused (None: it is not)."""
+        for pos, var in params:
+            if var.variability != Fmi2Variability.tunable:
+                tunable = [v.name for v in self.vars.values()
+                           if v.variability == Fmi2Variability.tunable]
+                return (f"parameter {var.name} is fixed: it can be set only until "
+                        f"initialisation ends (it stays {var.getter()}; the tunable "
+                        f"parameters of this FMU: {', '.join(tunable) or 'none'})")
+            row, index, unit = self._rows[var.value_reference]
+            msg = violation(row, values[pos], self._context, var.name, unit)
+            if msg:
+                return f"{msg} (it stays {var.getter()})"
+        return None
+
+    def get_real(self, vrs):
+        return self._get(vrs, "Real")
+
+    def get_integer(self, vrs):
+        return self._get(vrs, "Integer")
+
+    def get_boolean(self, vrs):
+        return self._get(vrs, "Boolean")
 
     def set_real(self, vrs, values):
-        plan = self._plan(vrs, True)
-        if not plan:
-            return super().set_real(vrs, values)
-        arrays, other = plan
-        vals = np.asarray(values, dtype=float)
-        for attr, idx, pos in arrays:
-            getattr(self, attr)[idx] = vals[pos]
-        for pos, var in other:
-            var.setter(float(vals[pos]))
+        return self._set(vrs, values, "Real")
+
+    def set_integer(self, vrs, values):
+        return self._set(vrs, values, "Integer")
+
+    def set_boolean(self, vrs, values):
+        return self._set(vrs, values, "Boolean")
+
+    def get_string(self, vrs):
+        if vrs:
+            self._refuse("fmi2GetString", "this FMU has no String variables; '' returned")
+        return [""] * len(vrs)
+
+    def set_string(self, vrs, values):
+        if vrs:
+            return self._refuse("fmi2SetString", "this FMU has no String variables; "
+                                                 "nothing was set")
+        return True
 
     # --- model description ---------------------------------------------------
     def to_xml(self, model_options=dict()):
@@ -249,7 +372,87 @@ class HydroelasticSlave(Fmi2Slave):
                 SubElement(init, "Unknown", dict(index=str(idx)))
         return root
 
-    # --- error contract ------------------------------------------------------
+    # --- life cycle ----------------------------------------------------------
+    def _refuse(self, call, why):
+        """Refuse an FMI call: nothing changes, one error line goes to the FMI log.  A
+        refused doStep returns False (fmi2Discard); any other call returns fmi2OK (the
+        only non-fatal status pythonfmu 0.7 gives it) and is remembered, so that the
+        next doStep is refused, naming it."""
+        line = " ".join(f"{self.modelName} instance {self.instance_name!r}: {call} refused: "
+                        f"{why}".split())[:400]
+        self.log(line, Fmi2Status.error)
+        if call != "fmi2DoStep":
+            self._refused.append(f"{call}: {why}")
+        return False
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        if self._mode != INSTANTIATED:
+            return self._refuse("fmi2SetupExperiment", f"called in {self._mode} (allowed "
+                                                       f"after instantiation only)")
+        start = float(start_time)
+        if not math.isfinite(start):
+            return self._refuse("fmi2SetupExperiment", f"startTime = {start} is not finite")
+        self._start_time = self._time = start
+        return True
+
+    def enter_initialization_mode(self):
+        if self._mode != INSTANTIATED:
+            return self._refuse("fmi2EnterInitializationMode", f"called in {self._mode}")
+        self._mode = INITIALISATION
+        return True
+
+    def exit_initialization_mode(self):
+        if self._mode != INITIALISATION:
+            return self._refuse("fmi2ExitInitializationMode", f"called in {self._mode} "
+                                "(allowed after fmi2EnterInitializationMode only)")
+        try:
+            self.check_parameters()
+            self.initialise()
+        except Exception as err:  # noqa: BLE001 - every failure becomes an error status
+            self._fail("exitInitializationMode", err)
+            # pythonfmu ignores a False return here: raise for an error (fatal) status
+            raise ModelError(self._failed) from None
+        self._mode = STEPPING
+        return True
+
+    def terminate(self):
+        if self._mode == TERMINATED:
+            return self._refuse("fmi2Terminate", "the instance is terminated already")
+        self._mode = TERMINATED
+        return True
+
+    def do_step(self, current_time, step_size):
+        where = f"doStep(t = {current_time:.12g} s, h = {step_size:.6g} s)"
+        if self._mode != STEPPING:
+            after = {INSTANTIATED: "before fmi2EnterInitializationMode",
+                     INITIALISATION: "before fmi2ExitInitializationMode"}.get(self._mode, "")
+            return self._refuse("fmi2DoStep", f"{where} in {self._mode} {after}")
+        if self._refused:
+            n, first = len(self._refused), self._refused[0]
+            self._refused.clear()
+            return self._refuse("fmi2DoStep", f"{where} not taken: {n} call(s) were refused "
+                                f"since the last step, the first one: {first}. The next "
+                                f"doStep proceeds")
+        if self._failed:
+            msg = f"{self.modelName}: doStep refused after an earlier error: {self._failed}"
+            self.log(msg, Fmi2Status.error)
+            return False
+        if not (step_size > 0 and math.isfinite(step_size)):
+            return self._refuse("fmi2DoStep", f"{where}: the communication step size must "
+                                              f"be > 0 and finite")
+        if not abs(current_time - self._time) <= TIME_TOLERANCE * max(1.0, abs(current_time)):
+            how = "goes back" if current_time < self._time else "jumps ahead"
+            return self._refuse("fmi2DoStep", f"{where}: the FMU is at t = {self._time:.12g} s "
+                                f"and the communication point {how} (it must be the end of "
+                                f"the previous step, or the startTime of "
+                                f"fmi2SetupExperiment; fmi2SetFMUstate restores a saved time)")
+        try:
+            self.step(current_time, step_size)
+        except Exception as err:  # noqa: BLE001
+            return self._fail(f"doStep at t = {current_time:.6g} s", err)
+        self._time += step_size
+        return True
+
     def _fail(self, where, err):
         msg = f"{self.modelName} instance {self.instance_name!r}: {where} failed: {err}"
         self._failed = msg
@@ -260,29 +463,6 @@ class HydroelasticSlave(Fmi2Slave):
         # (terminate/free work, a saved state can be restored) and every later
         # doStep is refused too, so a careless master cannot run on.
         return False
-
-    def exit_initialization_mode(self):
-        try:
-            self.check_parameters()
-            self.initialise()
-        except Exception as err:  # noqa: BLE001 - every failure becomes an error status
-            self._fail("exitInitializationMode", err)
-            # a False return is ignored here by pythonfmu: raise for an error status
-            raise ModelError(self._failed) from None
-        return True
-
-    def do_step(self, current_time, step_size):
-        if self._failed:
-            msg = f"{self.modelName}: doStep refused after an earlier error: {self._failed}"
-            self.log(msg, Fmi2Status.error)
-            return False
-        try:
-            if not (step_size > 0 and math.isfinite(step_size)):
-                raise ModelError(f"communication step size = {step_size} s must be > 0")
-            self.step(current_time, step_size)
-        except Exception as err:  # noqa: BLE001
-            return self._fail(f"doStep at t = {current_time:.6g} s", err)
-        return True
 
     def initialise(self):  # pragma: no cover - overridden
         pass
@@ -304,6 +484,7 @@ class HydroelasticSlave(Fmi2Slave):
                 state[var.name] = var.getter()
         state["__core__"] = copy.deepcopy(self.core_state())
         state["__failed__"] = self._failed
+        state["__time__"] = self._time
         return state
 
     def _set_fmu_state(self, state):
@@ -313,6 +494,7 @@ class HydroelasticSlave(Fmi2Slave):
                 by_name[name].setter(value)
         self.set_core_state(copy.deepcopy(state["__core__"]))
         self._failed = state.get("__failed__")
+        self._time = state.get("__time__", self._time)
 
 
 def check_finite(name, values):

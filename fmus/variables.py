@@ -31,6 +31,7 @@ from typing import Any
 IN, OUT, PAR, CALC = "input", "output", "parameter", "calculatedParameter"
 REAL, INT, BOOL = "Real", "Integer", "Boolean"
 CONFIG = "config:"      #: a start value "config:<key>" is config.json's entry <key>
+VARIABILITIES = ("constant", "fixed", "tunable", "discrete", "continuous")
 
 #: FMI 2 BaseUnit exponents of the units a row may name
 UNIT_BASE = {
@@ -131,6 +132,10 @@ class Var:
         if not self.variability:
             object.__setattr__(self, "variability", "fixed" if self.causality in (PAR, CALC)
                                else "continuous" if self.type == REAL else "discrete")
+        if self.variability not in VARIABILITIES:
+            raise ValueError(f"{where}: variability {self.variability!r}")
+        if self.variability == "tunable" and self.causality != PAR:
+            raise ValueError(f"{where}: only a parameter is tunable")
         self.interval()          # parses the range
 
     def interval(self):
@@ -254,6 +259,7 @@ STRUCTURE = (
     Var("added_mass_scale", PAR, unit="1", start=1.0, range="[0, inf)",
         description="factor on the structure-side A_inf"),
     Var("deflection_limit", PAR, unit="m", start=1.0e3, range="(0, inf)",
+        variability="tunable",
         description="error if any |w| exceeds this (divergence guard)"),
     Var("force_interpolation", PAR, INT, start=0,
         choices={0: "hold", 1: "linear ramp to the value set"},
@@ -409,9 +415,23 @@ def render_markdown() -> str:
         "`parameter damping_ratio = 1.5 must be in [0, 1)`. The "
         "modelDescription carries the range as `min`/`max` (inclusive in FMI: an open end "
         "is written as its closure and checked strictly).",
-        "- **Variability.** Parameters are `fixed`: set them between instantiation and "
-        "the end of initialisation. Inputs are held over each communication step "
-        "(zero-order hold) unless the FMU says otherwise.",
+        "- **Variability.** Parameters are `fixed` unless the table says `tunable`: set "
+        "them between instantiation and the end of initialisation. Setting a fixed one "
+        "later is refused: its value stays (reading it back gives the old one), the FMU "
+        "logs an error naming it, and, since pythonfmu 0.7 can return no error status "
+        "from `fmi2SetReal`/`fmi2SetInteger`/`fmi2SetBoolean` short of `fmi2Fatal` (which "
+        "would lose the instance), the set returns `fmi2OK` and the next `fmi2DoStep` "
+        "returns `fmi2Discard`, naming the refused set (the step is not taken; the "
+        "doStep after it proceeds). A tunable parameter may also be set in step mode: "
+        "it is checked against its range when set (refused the same way when out of "
+        "it) and used from the next step on. Outputs and calculated parameters are "
+        "never set. Inputs are held over each communication step (zero-order hold) "
+        "unless the FMU says otherwise.",
+        "- **Time.** The FMU's clock starts at the `startTime` of "
+        "`fmi2SetupExperiment`; `fmi2DoStep(t, h)` is refused (`fmi2Discard`, with a "
+        "log line) unless t is the end of the previous step (or the start time), to "
+        "1e-9 max(1, |t|) s; `fmi2SetFMUstate` restores the clock of the "
+        "saved state.",
         "",
         "Sizes, per-element units, range ends and conditions depend on the FMU built:",
         "",

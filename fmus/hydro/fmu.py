@@ -10,7 +10,10 @@ the step mean (or its best estimate) for second-order accuracy
 is baked into the resources (``data.npz``) at build time, with the state-space
 realisation of the IRF (``ss_A``, ``ss_B``, ``ss_C``) when the database has
 one; ``radiation_model = 1`` selects it (without it the FMU realises the IRF
-when initialisation ends, which takes seconds to a minute).
+when initialisation ends, which takes seconds to a minute).  The model's clock
+starts at the ``startTime`` of ``fmi2SetupExperiment`` (the waves are taken at
+absolute times) and a ``doStep`` whose communication point is not the FMU's
+time is refused (:mod:`fmus.fmu_support`); no parameter is tunable.
 """
 from __future__ import annotations
 
@@ -63,7 +66,8 @@ class HydroSlave(HydroelasticSlave):
                                       seed=int(self.seed), spectrum=kind, gamma=self.gamma,
                                       heading=self.wave_heading, ramp_time=self.ramp_time)
             self.model = HydroModel(coefficients, wave, memory_time=self.memory_time,
-                                    hydro_side=bool(self.hydro_side), radiation=radiation)
+                                    hydro_side=bool(self.hydro_side), radiation=radiation,
+                                    start_time=self._start_time)
         except ValueError as err:
             raise ModelError(str(err)) from err
         if self.hydro_side:

@@ -234,6 +234,10 @@ class HydroModel:
         :class:`fmus.hydro.state_space.StateSpaceRadiation`, whose cost per
         step does not depend on the memory time; ``memory_time`` does not
         apply to it).
+    start_time : float
+        The model's time at the start (and after :meth:`reset`), s: the wave
+        field is taken at absolute times from there on (the Hydro FMU: the
+        ``startTime`` of ``fmi2SetupExperiment``).
 
     Notes
     -----
@@ -244,8 +248,12 @@ class HydroModel:
     """
 
     def __init__(self, coefficients, wave=None, *, memory_time: float | None = None,
-                 hydro_side: bool = False, radiation: str = "convolution"):
+                 hydro_side: bool = False, radiation: str = "convolution",
+                 start_time: float = 0.0):
         c = coefficients
+        self.start_time = float(start_time)
+        if not math.isfinite(self.start_time):
+            raise RadiationError(f"start_time = {start_time!r} s must be finite")
         self.dofs = list(c.dofs)
         self.n = len(self.dofs)
         if radiation not in RADIATION_MODELS:
@@ -267,7 +275,8 @@ class HydroModel:
         self.reset()
 
     def reset(self) -> None:
-        self.time = 0.0
+        """Back to rest at the start time."""
+        self.time = self.start_time
         self.memory.reset()
         self._w = np.zeros(self.n)
         self._a = np.zeros(self.n)

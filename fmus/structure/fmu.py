@@ -5,8 +5,11 @@ Variables (table :data:`fmus.variables.STRUCTURE`, listed in
 ``a[i]`` per interface dof, ``M[j]``, ``V[j]`` per output section, ``q[k]``
 modal amplitudes (heave, pitch, elastic modes).  Parameters are checked
 against their ranges and read when initialisation ends; the core is
-(re)built then.  Inputs are held constant over each communication step
-(zero-order hold; ``docs/conventions.md``, Coupling and input semantics).
+(re)built then.  ``deflection_limit``, read at every step, is the one
+tunable parameter; setting another one later is refused
+(:mod:`fmus.fmu_support`: life cycle, clock, refused calls).  Inputs are held
+constant over each communication step (zero-order hold;
+``docs/conventions.md``, Coupling and input semantics).
 """
 from __future__ import annotations
 
