@@ -5,8 +5,12 @@ stiffness distributions), the discretisation and the waves.  Built-in cases
 live in ``hydroelastic/cases/*.toml``; any other path to a TOML file works the same
 way.  Every key is documented in ``docs/cases.md``.
 
-Loading validates every value and raises :class:`CaseError` with a message
-that names the key, the value and what is allowed.
+Loading validates every value and raises :class:`CaseError` with a one-line
+message that names the key with its table, the value and what is allowed:
+unknown keys and tables (with a did-you-mean), wrong types, sizes beyond the
+bounds of :mod:`hydroelastic.case_checks`, unsafe names and file paths, and
+physically inconsistent cases (hull on the sea bed, weight not equal to
+buoyancy, tables not covering the hull).
 """
 from __future__ import annotations
 
@@ -22,6 +26,12 @@ import numpy as np
 
 from fmus.structure.beam import Table
 
+from .case_checks import (CaseError, EXTRAPOLATE, MAX_CASE_BYTES, MAX_ELASTIC_MODES,
+                          MAX_ELEMENTS, MAX_HEADINGS, MAX_N_OMEGA, MAX_SECTIONS, MAX_SWEEP,
+                          MAX_TABLE_POINTS, MESH_FORMATS, as_integer, as_number, boolean,
+                          case_name, check_case, check_covers, check_keys, check_mass,
+                          check_mesh_depth, description, integer, mesh_path, number,
+                          number_list, segments_csv, show, string, type_name)
 from .dispersion import frequency_from_wavelength, wavenumber
 
 LOG = logging.getLogger(__name__)
@@ -50,8 +60,30 @@ def basis_of(structure: str) -> str:
     return BASIS_OF[structure]
 
 
-class CaseError(ValueError):
-    """A case file holds a value that cannot be used."""
+#: the keys of each table ("": the top level), as docs/cases.md lists them
+KEYS = {
+    "": ("name", "description"),
+    "hull": ("mesh", "mesh_format", "scale", "length", "breadth", "draft", "x_aft", "x_fore"),
+    "environment": ("rho", "g", "depth"),
+    "mass": ("kind", "per_length", "x", "csv", "balance_to_displacement", "allow_imbalance",
+             "extrapolate"),
+    "stiffness": ("EI",),
+    "structure": ("n_elastic_modes", "n_elements", "damping_ratio",
+                  "output_sections_x_over_L", "output_sections_x"),
+    "hydro": ("headings_deg", "omega_min", "omega_max", "n_omega", "panel_size",
+              "memory_time", "irf_dt"),
+    "waves": ("lambda_over_L", "amplitude"),
+}
+TABLES = tuple(k for k in KEYS if k)
+_TABLE = ("kind", "x", "per_length", "extrapolate", "balance_to_displacement",
+          "allow_imbalance")
+#: the keys each mass kind uses
+MASS_KINDS = {"displacement": ("kind",), "uniform": ("kind", "per_length", "allow_imbalance"),
+              "table": _TABLE, "step": _TABLE,
+              "segments": ("kind", "csv", "balance_to_displacement", "allow_imbalance"),
+              "linear": _TABLE}
+#: the keys of an inline stiffness table ``EI = {x, value, kind, extrapolate}``
+EI_TABLE_KEYS = ("x", "value", "kind", "extrapolate")
 
 
 @dataclass(frozen=True)
@@ -88,7 +120,7 @@ class Case:
     lambda_over_L: tuple          # (first, last, count) for RAO sweeps
     wave_amplitude: float
     source: str = ""
-    extra: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)   # always {}: unknown tables are errors
 
     @property
     def beam_length(self) -> float:
@@ -143,63 +175,53 @@ def resolve(case: str | Path | Case | None) -> Case:
         return case
     if case is None:
         case = DEFAULT_CASE
+    if not isinstance(case, (str, Path)):
+        raise CaseError(f"case = {show(case)} is {type_name(case)}; expected a built-in case "
+                        f"name ({', '.join(builtin_cases())}) or the path of a TOML file")
     path = Path(case)
-    if path.suffix != ".toml" and not path.exists():
-        path = CASES_DIR / f"{case}.toml"
-        if not path.exists():
+    try:
+        if str(case) in builtin_cases() and not path.suffix:
+            path = CASES_DIR / f"{case}.toml"
+        elif path.suffix != ".toml" and not path.exists():
             raise CaseError(
-                f"case {case!r} is neither a built-in case ({', '.join(builtin_cases())}) "
+                f"case {str(case)!r} is neither a built-in case ({', '.join(builtin_cases())}) "
                 f"nor a path to a TOML file")
-    if not path.exists():
-        raise CaseError(f"case file {str(path)!r} does not exist")
+        if not path.exists():
+            raise CaseError(f"case file {str(path)!r} does not exist")
+        if not path.is_file() or path.suffix != ".toml":
+            raise CaseError(f"case file {str(path)!r} is not a regular .toml file")
+        if path.stat().st_size > MAX_CASE_BYTES:
+            raise CaseError(f"case file {str(path)!r} holds {path.stat().st_size} bytes; "
+                            f"allowed: at most {MAX_CASE_BYTES / 1e6:g} MB")
+        text = path.read_text(encoding="utf-8")
+    except (OSError, ValueError) as err:       # UnicodeDecodeError, NUL in the path
+        if isinstance(err, CaseError):
+            raise
+        raise CaseError(f"case file {str(path)!r} cannot be read as UTF-8 text "
+                        f"({type(err).__name__})") from None
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise CaseError(f"case file {str(path)!r} is not valid TOML: {err}") from err
+        raise CaseError(f"case file {str(path)!r} is not valid TOML: {err}") from None
     return from_dict(data, base_dir=path.parent, source=str(path))
-
-
-# --- validation helpers -----------------------------------------------------
-
-def _num(d, key, default=None, *, positive=False, nonneg=False, allow_inf=False, where=""):
-    val = d.get(key, default)
-    name = f"{where}{key}"
-    if val is None:
-        raise CaseError(f"{name} is required (a number)")
-    if isinstance(val, str) and val.lower() in ("inf", "deep", "infinity"):
-        val = math.inf
-    try:
-        val = float(val)
-    except (TypeError, ValueError):
-        raise CaseError(f"{name} = {val!r} is not a number") from None
-    if math.isnan(val) or (math.isinf(val) and not allow_inf):
-        raise CaseError(f"{name} = {val} must be a finite number")
-    if positive and not val > 0:
-        raise CaseError(f"{name} = {val} must be > 0")
-    if nonneg and not val >= 0:
-        raise CaseError(f"{name} = {val} must be >= 0")
-    return val
-
-
-def _int(d, key, default, *, minimum, where=""):
-    val = d.get(key, default)
-    if isinstance(val, bool) or not isinstance(val, (int, float)) or int(val) != val:
-        raise CaseError(f"{where}{key} = {val!r} must be an integer")
-    if val < minimum:
-        raise CaseError(f"{where}{key} = {val} must be >= {minimum}")
-    return int(val)
 
 
 def make_table(x, value, kind="linear", name="table", positive=True, scale_x=1.0) -> Table:
     """Build and check a :class:`Table` (strictly increasing x, finite values)."""
-    x = np.asarray(x, dtype=float) * scale_x
-    v = np.asarray(value, dtype=float)
     if kind not in ("linear", "step"):
-        raise CaseError(f"{name}.kind = {kind!r}; allowed: 'linear', 'step'")
-    if x.ndim != 1 or len(x) < 2:
-        raise CaseError(f"{name}.x needs at least 2 points, got {x.tolist()}")
-    if not np.all(np.isfinite(x)) or not np.all(np.isfinite(v)):
-        raise CaseError(f"{name} holds NaN or inf: x={x.tolist()}, value={v.tolist()}")
+        raise CaseError(f"{name}.kind = {show(kind)}; allowed: 'linear', 'step'")
+    try:
+        x = np.asarray(x, dtype=float) * scale_x
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise CaseError(f"{name}: x = {show(x)} and value = {show(value)} must be lists of "
+                        f"numbers") from None
+    if x.ndim != 1 or len(x) < 2 or v.ndim != 1:
+        raise CaseError(f"{name}.x needs at least 2 points, got {show(x.tolist())}")
+    for what, arr in (("x", x), ("value", v)):
+        if not np.all(np.isfinite(arr)):
+            i = int(np.nonzero(~np.isfinite(arr))[0][0])
+            raise CaseError(f"{name}.{what}[{i}] = {arr[i]} must be finite (no NaN or inf)")
     bad = np.nonzero(np.diff(x) <= 0)[0]
     if len(bad):
         i = int(bad[0])
@@ -216,114 +238,98 @@ def make_table(x, value, kind="linear", name="table", positive=True, scale_x=1.0
     return Table(tuple(x.tolist()), tuple(v.tolist()), kind)
 
 
-def _distribution(d, key, where, base_dir, scale_len, unit_scale):
-    """A uniform number or a table {x, value, kind} or {csv, ...}."""
-    val = d.get(key)
-    name = f"{where}{key}"
-    if isinstance(val, dict):
-        return make_table(val.get("x"), np.asarray(val.get("value"), float) * unit_scale,
-                          val.get("kind", "linear"), name=name, scale_x=scale_len)
-    return _num(d, key, positive=True, where=where) * unit_scale
-
+# --- from_dict: one helper per table ---------------------------------------------------
 
 def from_dict(data: dict, base_dir: Path = CASES_DIR, source: str = "") -> Case:
     """Validate a parsed case dictionary into a :class:`Case`."""
-    hull = data.get("hull", {})
-    env = data.get("environment", {})
-    st = data.get("structure", {})
-    hy = data.get("hydro", {})
-    wv = data.get("waves", {})
-    name = str(data.get("name", Path(source).stem if source else "case"))
+    if not isinstance(data, dict):
+        raise CaseError(f"case = {show(data)} is {type_name(data)}; expected a table of "
+                        f"{', '.join(f'[{t}]' for t in TABLES)}")
+    check_keys(data, KEYS[""] + TABLES, "", KEYS)
+    t = {}
+    for k in TABLES:
+        t[k] = data.get(k, {})
+        if not isinstance(t[k], dict):
+            raise CaseError(f"{k} = {show(t[k])} is {type_name(t[k])}; expected a table [{k}] "
+                            f"(keys: {', '.join(KEYS[k])})")
+        check_keys(t[k], KEYS[k], k, KEYS)
+    name, desc = case_name(data, source), description(data)
+    hull = _hull(t["hull"], base_dir)
+    mass, mass_options = _mass(t["mass"], "mass" in data, base_dir, hull)
+    EI, ei_extrapolate = _stiffness(t["stiffness"], hull["mesh_scale"])
+    case = Case(name=name, description=desc, **hull, **_environment(t["environment"]),
+                **mass, bending_stiffness=EI, **_structure(t["structure"], hull),
+                **_hydro(t["hydro"], hull), **_waves(t["waves"]), source=source, extra={})
+    check_case(case)
+    if isinstance(case.mass, Table):
+        check_covers(case.mass, "mass", case, mass_options["extrapolate"])
+    if isinstance(case.bending_stiffness, Table):
+        check_covers(case.bending_stiffness, "stiffness.EI", case, ei_extrapolate)
+    try:
+        check_mesh_depth(case)
+        check_mass(case, mass_options["allow_imbalance"])
+    except ImportError:
+        LOG.warning("Capytaine is not installed: the mesh checks of case %s (sea bed, "
+                    "displacement) are skipped", name)
+    return case
 
-    mesh_file = hull.get("mesh")
-    scale = _num(hull, "scale", 1.0, positive=True, where="hull.")
-    length = _num(hull, "length", positive=True, where="hull.")
-    breadth = _num(hull, "breadth", positive=True, where="hull.")
-    draft = _num(hull, "draft", positive=True, where="hull.")
-    if mesh_file is not None:
-        mpath = (base_dir / mesh_file).resolve()
-        if not mpath.exists():
-            raise CaseError(f"hull.mesh = {mesh_file!r}: file {mpath} does not exist")
-        mesh_file = str(mpath)
-        x_aft = _num(hull, "x_aft", positive=False, where="hull.") * scale
-        x_fore = _num(hull, "x_fore", positive=False, where="hull.") * scale
-    else:
-        x_aft, x_fore = 0.0, length
+
+def _hull(t: dict, base_dir) -> dict:
+    scale = number(t, "scale", "hull", 1.0, positive=True)
+    length = number(t, "length", "hull", positive=True, unit=" in m")
+    breadth = number(t, "breadth", "hull", positive=True, unit=" in m")
+    draft = number(t, "draft", "hull", positive=True, unit=" in m")
+    mesh = t.get("mesh")
+    out = dict(length=length * 1.0, breadth=breadth, draft=draft, mesh_scale=scale)
+    if mesh is None:
+        for k in ("x_aft", "x_fore", "mesh_format"):
+            if t.get(k) is not None:
+                raise CaseError(f"hull.{k} = {show(t[k])} is only used with hull.mesh (a box "
+                                f"hull spans 0 to hull.length); allowed: remove it or give "
+                                f"hull.mesh")
+        return dict(out, x_aft=0.0, x_fore=length, mesh_file=None, mesh_format="hydrostar")
+    fmt = string(t, "mesh_format", "hull", "hydrostar", choices=tuple(MESH_FORMATS))
+    path = mesh_path(mesh, base_dir, fmt)
+    x_aft = number(t, "x_aft", "hull", unit=" in m, mesh frame") * scale
+    x_fore = number(t, "x_fore", "hull", unit=" in m, mesh frame") * scale
     if not x_fore > x_aft:
         raise CaseError(f"hull.x_fore = {x_fore} must be greater than hull.x_aft = {x_aft}")
+    return dict(out, x_aft=x_aft, x_fore=x_fore, mesh_file=str(path), mesh_format=fmt)
 
-    rho = _num(env, "rho", 1025.0, positive=True, where="environment.")
-    g = _num(env, "g", 9.81, positive=True, where="environment.")
-    depth = _num(env, "depth", math.inf, positive=True, allow_inf=True, where="environment.")
 
-    mass_spec = data.get("mass", {"kind": "displacement"})
-    mass_balance = bool(mass_spec.get("balance_to_displacement", False))
-    mkind = mass_spec.get("kind", "uniform")
-    if mkind == "displacement":
+def _environment(t: dict) -> dict:
+    return dict(rho=number(t, "rho", "environment", 1025.0, positive=True),
+                g=number(t, "g", "environment", 9.81, positive=True),
+                depth=number(t, "depth", "environment", math.inf, positive=True,
+                             allow_inf=True, unit=" in m"))
+
+
+def _mass(t: dict, given: bool, base_dir, hull: dict) -> tuple[dict, dict]:
+    """m(x) and the mass options (``allow_imbalance``, ``extrapolate``: checks only)."""
+    kind = string(t, "kind", "mass", "uniform" if given else "displacement",
+                  choices=tuple(MASS_KINDS))
+    unused = [k for k in t if k not in MASS_KINDS[kind]]
+    if unused:
+        raise CaseError(f"mass.{unused[0]} = {show(t[unused[0]])} is not used by mass.kind = "
+                        f"{kind!r}; allowed with {kind!r}: {', '.join(MASS_KINDS[kind])}")
+    options = dict(allow_imbalance=boolean(t, "allow_imbalance", "mass"),
+                   extrapolate=string(t, "extrapolate", "mass", "none", choices=EXTRAPOLATE))
+    balance = boolean(t, "balance_to_displacement", "mass")
+    scale = hull["mesh_scale"]
+    if kind == "displacement":
         mass = "displacement"
-    elif mkind == "uniform":
-        mass = _num(mass_spec, "per_length", positive=True, where="mass.")
-    elif mkind in ("table", "linear", "step"):
-        mass = make_table(np.asarray(mass_spec.get("x"), float),
-                          mass_spec.get("per_length"), "step" if mkind == "step" else "linear",
+    elif kind == "uniform":
+        mass = number(t, "per_length", "mass", positive=True, unit=" in kg/m")
+    elif kind == "segments":
+        mass = _mass_segments(t, base_dir, scale, hull["x_aft"], hull["x_fore"])
+    else:
+        x = number_list(t.get("x"), "mass.x", example="[0.0, 143.3, 286.6]", min_len=2,
+                        max_len=MAX_TABLE_POINTS, reason="table points")
+        v = number_list(t.get("per_length"), "mass.per_length", example="[1.2e5, 1.2e5]",
+                        max_len=MAX_TABLE_POINTS, reason="table points")
+        mass = make_table(np.asarray(x, float), v, "step" if kind == "step" else "linear",
                           name="mass", scale_x=scale)
-    elif mkind == "segments":
-        mass = _mass_segments(mass_spec, base_dir, scale, x_aft, x_fore)
-    else:
-        raise CaseError(f"mass.kind = {mkind!r}; allowed: 'displacement', 'uniform', "
-                        f"'table', 'step', 'segments'")
-
-    ei_spec = data.get("stiffness", {})
-    if isinstance(ei_spec.get("EI"), dict):
-        t = ei_spec["EI"]
-        EI = make_table(t.get("x"), t.get("value"), t.get("kind", "linear"),
-                        name="stiffness.EI", scale_x=scale)
-    else:
-        EI = _num(ei_spec, "EI", positive=True, where="stiffness.")
-
-    n_modes = _int(st, "n_elastic_modes", 6, minimum=1, where="structure.")
-    n_el = _int(st, "n_elements", 40, minimum=2, where="structure.")
-    zeta = _num(st, "damping_ratio", 0.01, nonneg=True, where="structure.")
-    if zeta >= 1:
-        raise CaseError(f"structure.damping_ratio = {zeta} must be < 1 (a fraction, 0.01 = 1 %)")
-    xs_rel = st.get("output_sections_x_over_L", [round(0.1 * i, 3) for i in range(1, 10)])
-    xs = [float(v) * length for v in xs_rel]
-    xs += [float(v) * scale for v in st.get("output_sections_x", [])]
-    xs = sorted(set(round(v, 9) for v in xs))
-    for v in xs:
-        if not (x_aft <= v <= x_fore):
-            raise CaseError(f"output section x = {v} m lies outside the hull [{x_aft}, {x_fore}] m")
-
-    headings = tuple(math.radians(float(h)) for h in hy.get("headings_deg", [180.0]))
-    omega_min = _num(hy, "omega_min", 0.1, positive=True, where="hydro.")
-    omega_max = _num(hy, "omega_max", 4.0, positive=True, where="hydro.")
-    if omega_max <= omega_min:
-        raise CaseError(f"hydro.omega_max = {omega_max} must exceed hydro.omega_min = {omega_min}")
-    n_omega = _int(hy, "n_omega", 40, minimum=4, where="hydro.")
-    panel = _num(hy, "panel_size", max(length / 40, draft / 2), positive=True, where="hydro.")
-    memory = _num(hy, "memory_time", 120.0, positive=True, where="hydro.")
-    irf_dt = _num(hy, "irf_dt", 0.05, positive=True, where="hydro.")
-
-    lol = wv.get("lambda_over_L", [0.3, 3.0, 28])
-    if len(lol) != 3 or not (0 < lol[0] < lol[1]) or int(lol[2]) < 1:
-        raise CaseError(f"waves.lambda_over_L = {lol!r} must be [first, last, count] "
-                        f"with 0 < first < last")
-    amp = _num(wv, "amplitude", 1.0, positive=True, where="waves.")
-
-    return Case(name=name, description=str(data.get("description", "")),
-                length=length * 1.0, breadth=breadth, draft=draft, x_aft=x_aft,
-                x_fore=x_fore, mesh_file=mesh_file,
-                mesh_format=str(hull.get("mesh_format", "hydrostar")), mesh_scale=scale,
-                rho=rho, g=g, depth=depth, mass=mass, mass_balance=mass_balance,
-                bending_stiffness=EI, n_elastic_modes=n_modes, n_elements=n_el,
-                damping_ratio=zeta, x_sections=tuple(xs), headings=headings,
-                omega_min=omega_min, omega_max=omega_max, n_omega=n_omega,
-                panel_size=panel, memory_time=memory, irf_dt=irf_dt,
-                lambda_over_L=(float(lol[0]), float(lol[1]), int(lol[2])),
-                wave_amplitude=amp, source=source,
-                extra={k: v for k, v in data.items() if k not in
-                       ("name", "description", "hull", "environment", "mass", "stiffness",
-                        "structure", "hydro", "waves")})
+    return dict(mass=mass, mass_balance=balance), options
 
 
 def _mass_segments(spec, base_dir, scale, x_aft, x_fore) -> Table:
@@ -332,12 +338,97 @@ def _mass_segments(spec, base_dir, scale, x_aft, x_fore) -> Table:
     Masses scale with scale**3 (Froude), cuts with scale; the first and last
     segments run to the ends of the hull.
     """
-    import csv
-    path = (base_dir / spec.get("csv", "")).resolve()
-    if not path.is_file():
-        raise CaseError(f"mass.csv = {spec.get('csv')!r}: file {path} does not exist")
-    rows = list(csv.DictReader(path.open()))
-    cuts = [x_aft] + [float(r["x_fwd_cut_m"]) * scale for r in rows[:-1]] + [x_fore]
-    masses = np.array([float(r["mass_kg"]) for r in rows]) * scale ** 3
+    path, masses_kg, cuts_m = segments_csv(spec.get("csv"), base_dir)
+    cuts = [x_aft] + [c * scale for c in cuts_m] + [x_fore]
+    for i in range(len(cuts) - 1):
+        if not cuts[i + 1] > cuts[i]:
+            raise CaseError(f"mass.csv = {show(spec.get('csv'))}: {path} rows {max(i, 1)} to "
+                            f"{i + 1}: x_fwd_cut_m x hull.scale must increase strictly inside "
+                            f"the hull [{x_aft:.6g}, {x_fore:.6g}] m")
+    masses = np.array(masses_kg) * scale ** 3
     per_length = masses / np.diff(cuts)
     return make_table(cuts, per_length, "step", name=f"mass segments ({path.name})")
+
+
+def _stiffness(t: dict, scale: float) -> tuple[object, str]:
+    """EI: a number or a table; and the table's ``extrapolate`` option."""
+    ei = t.get("EI")
+    if isinstance(ei, dict):
+        check_keys(ei, EI_TABLE_KEYS, "stiffness.EI", KEYS)
+        kind = string(ei, "kind", "stiffness.EI", "linear", choices=("linear", "step"))
+        x = number_list(ei.get("x"), "stiffness.EI.x", example="[0.0, 286.6]", min_len=2,
+                        max_len=MAX_TABLE_POINTS, reason="table points")
+        v = number_list(ei.get("value"), "stiffness.EI.value", example="[3e13, 3e13]",
+                        max_len=MAX_TABLE_POINTS, reason="table points")
+        return (make_table(x, v, kind, name="stiffness.EI", scale_x=scale),
+                string(ei, "extrapolate", "stiffness.EI", "none", choices=EXTRAPOLATE))
+    if isinstance(ei, list):
+        raise CaseError(f"stiffness.EI = {show(ei)} is a list; expected a number (N m2) or a "
+                        f"table {{x = [...], value = [...], kind = \"linear\"}}")
+    return number(t, "EI", "stiffness", positive=True, unit=" in N m2"), "none"
+
+
+def _structure(t: dict, hull: dict) -> dict:
+    n_modes = integer(t, "n_elastic_modes", "structure", 6, minimum=1,
+                      maximum=MAX_ELASTIC_MODES, reason="one radiation solve per mode")
+    n_el = integer(t, "n_elements", "structure", 40, minimum=2, maximum=MAX_ELEMENTS,
+                   reason="the stations basis has n_elements + 1 dofs")
+    zeta = number(t, "damping_ratio", "structure", 0.01, nonneg=True)
+    if zeta >= 1:
+        raise CaseError(f"structure.damping_ratio = {zeta} must be < 1 (a fraction, 0.01 = 1 %)")
+    xs = []
+    for key, default, factor in (("output_sections_x_over_L",
+                                  [round(0.1 * i, 3) for i in range(1, 10)], hull["length"]),
+                                 ("output_sections_x", [], hull["mesh_scale"])):
+        name = f"structure.{key}"
+        vals = number_list(t.get(key, default), name, example="[0.25, 0.5, 0.75]", min_len=0,
+                           max_len=MAX_SECTIONS, reason="output sections")
+        for i, v in enumerate(vals):
+            x = round(float(v) * factor, 9)
+            if not (hull["x_aft"] <= x <= hull["x_fore"]):
+                raise CaseError(f"{name}[{i}] = {v} gives x = {x} m, outside the hull "
+                                f"[{hull['x_aft']}, {hull['x_fore']}] m")
+            xs.append(x)
+    if not xs:
+        raise CaseError("structure.output_sections_x_over_L = [] and output_sections_x = []: "
+                        "no output section; allowed: at least one")
+    return dict(n_elastic_modes=n_modes, n_elements=n_el, damping_ratio=zeta,
+                x_sections=tuple(sorted(set(xs))))
+
+
+def _hydro(t: dict, hull: dict) -> dict:
+    heads = number_list(t.get("headings_deg", [180.0]), "hydro.headings_deg",
+                        example="[180.0]", max_len=MAX_HEADINGS,
+                        reason="one diffraction solve per heading and frequency")
+    omega_min = number(t, "omega_min", "hydro", 0.1, positive=True)
+    omega_max = number(t, "omega_max", "hydro", 4.0, positive=True)
+    if omega_max <= omega_min:
+        raise CaseError(f"hydro.omega_max = {omega_max} must exceed hydro.omega_min = {omega_min}")
+    if hull["mesh_file"] is not None and t.get("panel_size") is not None:
+        raise CaseError(f"hydro.panel_size = {show(t['panel_size'])} is only used by the box "
+                        f"hull (a mesh hull keeps the panels of hull.mesh); allowed: remove it")
+    return dict(
+        headings=tuple(math.radians(float(h)) for h in heads),
+        omega_min=omega_min, omega_max=omega_max,
+        n_omega=integer(t, "n_omega", "hydro", 40, minimum=4, maximum=MAX_N_OMEGA,
+                        reason="one BEM solve per frequency"),
+        panel_size=number(t, "panel_size", "hydro", max(hull["length"] / 40, hull["draft"] / 2),
+                          positive=True, unit=" in m"),
+        memory_time=number(t, "memory_time", "hydro", 120.0, positive=True, unit=" in s"),
+        irf_dt=number(t, "irf_dt", "hydro", 0.05, positive=True, unit=" in s"))
+
+
+def _waves(t: dict) -> dict:
+    lol = t.get("lambda_over_L", [0.3, 3.0, 28])
+    if not isinstance(lol, list) or len(lol) != 3:
+        raise CaseError(f"waves.lambda_over_L = {show(lol)} must be a list [first, last, "
+                        f"count], e.g. [0.3, 3.0, 28]")
+    first = as_number(lol[0], "waves.lambda_over_L[0] (first)", positive=True)
+    last = as_number(lol[1], "waves.lambda_over_L[1] (last)", positive=True)
+    count = as_integer(lol[2], "waves.lambda_over_L[2] (count)", minimum=1, maximum=MAX_SWEEP,
+                       reason="one co-simulation run per wave")
+    if not first < last:
+        raise CaseError(f"waves.lambda_over_L = {show(lol)} must be [first, last, count] "
+                        f"with 0 < first < last")
+    return dict(lambda_over_L=(first, last, count),
+                wave_amplitude=number(t, "amplitude", "waves", 1.0, positive=True, unit=" in m"))

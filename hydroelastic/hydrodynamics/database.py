@@ -31,12 +31,18 @@ recomputed on load from the stored damping with the stored parameters
 Lookup (:func:`load_database`): the database shipped in
 ``hydroelastic/hydrodynamics/data/<case>_<basis>.nc`` if its key matches, then the cache
 (``$HYDROELASTIC_CACHE`` or ``~/.cache/hydroelastic``), else a build.  The
-key hashes what the database depends on: the hydrodynamic fields of the
-case (hull and mesh file contents, water, headings, frequency settings,
-panel size, memory time, IRF step), the basis signature, the grid options
-and the Capytaine version.  (Not the whole ``case.key()``: a change of, say,
-the structural damping or the output sections does not invalidate a
-database; ``case.key()`` is stored as provenance.)
+key hashes what the database depends on and nothing else (:func:`_hydro_fields`):
+the hull (length and beam ends; for the box its breadth, draft and panel
+size, for a mesh the file's contents, format and scale), the water, the
+headings, the memory time and IRF step, the frequency-grid settings
+(omega_min, omega_max, n_omega and lambda/L first, the shortest wave, where
+the grid turns geometric; none of them with an explicit grid), the basis
+signature, the grid options and the Capytaine version.  Not the whole
+``case.key()``: the wave amplitude, the rest of the lambda/L sweep, the
+structural damping or the output sections do not change a database
+(``case.key()`` is stored as provenance).
+
+:func:`check_for_database` checks everything a build needs before any BEM solve.
 """
 from __future__ import annotations
 
@@ -129,12 +135,19 @@ def frequency_grid(case, omega_top: float | None = None, coarse: bool = False) -
 
 # --- keys ----------------------------------------------------------------------
 
-def _hydro_fields(case) -> dict:
-    d = {k: getattr(case, k) for k in (
-        "length", "breadth", "draft", "x_aft", "x_fore", "mesh_format", "mesh_scale", "rho",
-        "g", "depth", "headings", "omega_min", "omega_max", "n_omega", "panel_size",
-        "memory_time", "irf_dt", "lambda_over_L")}
+def _hydro_fields(case, explicit_grid: bool = False, explicit_panels: bool = False) -> dict:
+    """The case values a database depends on (see the module docstring)."""
+    keys = ["length", "x_aft", "x_fore", "rho", "g", "depth", "headings", "memory_time",
+            "irf_dt"]
+    keys += ["mesh_format", "mesh_scale"] if case.mesh_file else ["breadth", "draft"]
+    if not case.mesh_file and not explicit_panels:
+        keys.append("panel_size")
+    if not explicit_grid:
+        keys += ["omega_min", "omega_max", "n_omega"]
+    d = {k: getattr(case, k) for k in keys}
     d["depth"] = str(d["depth"])
+    if not explicit_grid:     # frequency_grid: the shortest wave sets where it turns geometric
+        d["shortest_wave_over_L"] = case.lambda_over_L[0]
     if case.mesh_file:
         d["mesh_sha"] = hashlib.sha256(Path(case.mesh_file).read_bytes()).hexdigest()
     return d
@@ -155,12 +168,57 @@ def database_key(case, basis, *, coarse=False, omegas=None, panel_size=None,
 
     ``capytaine``: the solver version to key on (default: the installed one).
     """
-    blob = {"format": DB_FORMAT, "case": _hydro_fields(case), "basis": basis.signature(),
+    blob = {"format": DB_FORMAT, "basis": basis.signature(),
+            "case": _hydro_fields(case, omegas is not None, panel_size is not None),
             "basis_kind": basis.kind, "coarse": bool(coarse),
             "omegas": None if omegas is None else [round(float(w), 12) for w in omegas],
             "panel_size": None if panel_size is None else float(panel_size),
             "capytaine": capytaine or capytaine_version()}
     return hashlib.sha256(json.dumps(blob, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+# --- checks before a build -----------------------------------------------------
+
+def check_for_database(case, *, coarse: bool = False, omegas=None, panel_size=None):
+    """Check everything a database build needs, before any BEM solve.
+
+    The case again (:func:`hydroelastic.case_checks.check_case`: a Case made
+    with ``dataclasses.replace`` skipped :func:`hydroelastic.case.from_dict`),
+    an explicit grid or panel size, and the hull mesh, read quietly (a reader's
+    message never shows a file's contents) and checked by
+    :func:`hydroelastic.case_checks.check_hull`.  Raises ``CaseError``; returns
+    the checked :class:`~hydroelastic.hydrodynamics.mesh.HullMesh` (the build's).
+    """
+    from ..case_checks import (MAX_N_OMEGA, CaseError, check_case, check_hull, mesh_triangles,
+                               quiet_mesh_reader)
+    from .mesh import MeshError, hull_mesh
+    check_case(case)
+    if omegas is not None:
+        w = np.asarray(omegas, dtype=float).ravel()
+        if not 1 <= w.size <= MAX_N_OMEGA or not np.all(np.isfinite(w) & (w > 0)):
+            raise CaseError(f"omegas: {w.size} frequencies; allowed: 1 to {MAX_N_OMEGA} finite "
+                            f"frequencies > 0 rad/s")
+    if panel_size is not None and not (math.isfinite(float(panel_size)) and panel_size > 0):
+        raise CaseError(f"panel_size = {panel_size!r}; allowed: a finite length > 0 (m)")
+    ps = panel_size
+    if ps is None and case.mesh_file is None:
+        ps = case.panel_size * (2 if coarse else 1)
+    if case.mesh_file is not None:
+        mesh_triangles(case)          # a malformed file: CaseError naming the path only
+    try:
+        with quiet_mesh_reader():
+            hull = hull_mesh(case, panel_size=ps)
+    except MeshError as err:
+        raise CaseError(f"hull: {err}") from None
+    w_res = resolved_omega(hull, case.g)
+    check_hull(case, hull, w_res, explicit_grid=omegas is not None)
+    if omegas is None and w_res < case.omega_max:
+        w_short = wave_band(case)[1]
+        (LOG.warning if w_res < w_short else LOG.info)(
+            "%s: the panels resolve waves up to %.4g rad/s < omega_max = %.4g rad/s: the BEM "
+            "grid stops there (the case's shortest wave: %.4g rad/s)", case.name, w_res,
+            case.omega_max, w_short)
+    return hull
 
 
 # --- build ---------------------------------------------------------------------
@@ -197,17 +255,13 @@ def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=Non
     from ..structure import basis_from_case
     from . import bem
     from .irf import add_irf, fitted_added_mass_inf, ogilvie_check
-    from .mesh import hull_mesh
     case = resolve(case)
     t_start = time.perf_counter()
+    hull = check_for_database(case, coarse=coarse, omegas=omegas, panel_size=panel_size)
     basis = basis if basis is not None else basis_from_case(case, basis_kind)
     if basis.kind != basis_kind:
         raise DatabaseError(f"basis_kind = {basis_kind!r} but the basis given is {basis.kind!r}")
     key = database_key(case, basis, coarse=coarse, omegas=omegas, panel_size=panel_size)
-    ps = panel_size
-    if ps is None and case.mesh_file is None:
-        ps = case.panel_size * (2 if coarse else 1)
-    hull = hull_mesh(case, panel_size=ps)
     w_res = resolved_omega(hull, case.g)
     if omegas is None:
         grid = frequency_grid(case, omega_top=w_res, coarse=coarse)
