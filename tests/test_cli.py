@@ -19,8 +19,10 @@ def test_demo_writes_the_six_figures(tmp_path):
     assert "midship VBM" in r.stdout and "rao.csv" in r.stdout
     import csv
     rows = list(csv.DictReader((tmp_path / "demo" / "rao.csv").open()))
-    assert len(rows) == 6 and {"lambda_over_L", "omega", "heave", "pitch",
-                               "M_nd@0.500", "V_nd@0.250", "M_nd@0.500_fd"} <= set(rows[0])
+    assert len(rows) == 6 and {"lambda_over_L [-]", "omega [rad/s]", "heave [-]", "pitch [-]",
+                               "M_nd@0.500 [-]", "V_nd@0.250 [-]", "M_nd@0.500_fd [-]",
+                               "M_phase@0.500 [deg]", "M_phase@0.500_fd [deg]",
+                               "w_nd@0.500 [-]"} <= set(rows[0])
 
 
 def test_modes_command_and_bad_case(tmp_path):

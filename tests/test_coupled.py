@@ -85,7 +85,8 @@ def test_failing_fmu_mid_run_keeps_results(tmp_path):
     with xr.open_dataset(files[0]) as ds:
         t = ds["time"].values
         assert 0 < t[-1] <= err.time + 1e-9 and len(t) > 10
-        assert np.all(np.isfinite(ds["structure.M[6]"].values))
+        assert np.all(np.isfinite(ds["bending_moment"].values))
+        assert ds.attrs["status"].startswith("failed: ")
 
 
 def test_every_scheme_converges_to_the_frequency_domain_as_dt_halves():

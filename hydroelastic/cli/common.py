@@ -123,14 +123,25 @@ class Bar:
             self.bar.close()
 
 
-def write_csv(path, rows) -> Path:
-    """Write dict rows to a CSV file, atomically (a temporary file moved into place)."""
+def write_csv(path, rows, units=None) -> Path:
+    """Write dict rows to a CSV file, atomically (a temporary file moved into place).
+
+    ``units(column) -> str`` (optional) gives each column's unit: the header is then
+    ``name [unit]`` (the project's CSV convention, docs/conventions.md), ``name`` alone
+    where the unit is empty.  Floats are written in their shortest round-trip form."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    names = list(rows[0])
+    header = [f"{n} [{units(n)}]" if units and units(n) else n for n in names]
     tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
-    with tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, path)
+    try:
+        with tmp.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            w.writerows([repr(float(r[n])) if isinstance(r[n], float) else r[n] for n in names]
+                        for r in rows)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return path

@@ -54,15 +54,10 @@ def cmd_run(args) -> int:
         finally:
             bar.close()
         runs.append(r)
-    sc = case.scales()
-    rows = []
-    for r in runs:
-        for j, x in enumerate(r.x_section):
-            rows.append(dict(structure=r.structure, x=x, x_over_L=x / case.length,
-                             M=r.amplitudes["M"][j], M_fd=r.reference["M"][j],
-                             V=r.amplitudes["V"][j], V_fd=r.reference["V"][j],
-                             M_nd=r.amplitudes["M"][j] / sc["M"],
-                             V_nd=r.amplitudes["V"][j] / sc["V"]))
+    from ..results import amplitude_table_row
+    rows = [amplitude_table_row(case, x, j, r.amplitudes, r.phases, r.reference,
+                                r.reference_phases, r.structure)
+            for r in runs for j, x in enumerate(r.x_section)]
     write_csv(out / "amplitudes.csv", rows)
     files, j, jq = _run_figures(case, runs, out, f"lambda/L = {args.lambda_over_L:g}")
     print(f"{case.name}, lambda/L = {args.lambda_over_L:g}, omega = "
@@ -83,24 +78,21 @@ def cmd_reference(args) -> int:
     from ..case import basis_of, resolve, structures
     from ..frequency_domain import response
     from ..hydrodynamics.database import load_database
+    from ..studies.runs import reference_amplitudes
+    from ..studies.sweeps import rao_table, rao_units
     case = resolve(args.case)
     lols = lambdas(args.lambda_over_L)
     omegas = [case.wave_frequency(x) for x in lols]
-    sc = case.scales()
-    rows = []
+    raw = []
     for kind in structures(args.structure):
-        fd = response(case, kind, load_database(case, basis_of(kind)), omegas)
+        basis = basis_of(kind)
+        fd = response(case, kind, load_database(case, basis, coarse=args.coarse), omegas)
         for k, (lol, om) in enumerate(zip(lols, omegas)):
-            d = dict(structure=kind, lambda_over_L=lol, omega=om,
-                     heave=abs(fd["heave"].values[k]) / case.wave_amplitude,
-                     pitch=abs(fd["pitch"].values[k]) / (case.wave_amplitude
-                                                         * case.wave_number(om)))
-            for j, x in enumerate(case.x_sections):
-                d[f"M_nd@{x / case.length:.3f}"] = abs(fd["bending_moment"].values[k, j]) / sc["M"]
-            for j, x in enumerate(case.x_sections):
-                d[f"V_nd@{x / case.length:.3f}"] = abs(fd["shear_force"].values[k, j]) / sc["V"]
-            rows.append(d)
-    path = write_csv(out_folder(args.out) / "reference.csv", rows)
+            amp, ph = reference_amplitudes(fd, case, basis, k)
+            raw.append(dict(structure=kind, lambda_over_L=lol, omega=om, reference=amp,
+                            reference_phases=ph))
+    rows = rao_table(case, raw, reference_only=True)
+    path = write_csv(out_folder(args.out) / "reference.csv", rows, units=rao_units)
     tag = f"M_nd@{case.x_sections[case.midship_section] / case.length:.3f}"
     print(f"{'structure':>9} {'lambda/L':>8} {'omega':>8} {'heave':>8} {'pitch':>8} {tag:>12}")
     for d in rows:
@@ -194,5 +186,7 @@ def register(sub) -> None:
     add_case(s)
     add_structure(s)
     s.add_argument("--lambda-over-L", default="0.3:3.0:28")
+    s.add_argument("--coarse", action="store_true",
+                   help="coarse hydrodynamic database (shipped for issc_6750teu)")
     s.add_argument("--out", default="results/reference")
     s.set_defaults(func=cmd_reference)

@@ -13,7 +13,8 @@ def cmd_rao(args) -> int:
     from .. import plots
     from ..case import resolve, structures
     from ..studies.journal import Journal
-    from ..studies.sweeps import rao_sweep, rao_table
+    from ..results import rao_dataset, write_dataset
+    from ..studies.sweeps import rao_sweep, rao_table, rao_units
     case = resolve(args.case)
     kinds = structures(args.structure)
     lols = lambdas(args.lambda_over_L)
@@ -24,11 +25,12 @@ def cmd_rao(args) -> int:
     try:
         rows = rao_sweep(case, kinds, lols, dt=args.dt, processes=args.processes,
                          scheduler=args.scheduler, radiation=args.radiation, progress=bar,
-                         journal=journal)
+                         journal=journal, coarse=getattr(args, "coarse", False))
     finally:
         bar.close()
     table = rao_table(case, rows)
-    write_csv(out / "rao.csv", table)
+    write_csv(out / "rao.csv", table, units=rao_units)
+    write_dataset(rao_dataset(case, rows), out / "rao.nc")
     xs = list(case.x_sections)
     j = case.midship_section
     jq = case.section_index(case.length / 4)
@@ -44,7 +46,7 @@ def cmd_rao(args) -> int:
     print(f"{len(table)} points in {time.perf_counter() - t0:.1f} s ({where}, radiation "
           f"{args.radiation}); midship VBM: largest co-simulation vs FD difference {worst:.2e}, "
           f"FD peak {peak[f'M_nd@{tm}_fd']:.4f} at lambda/L = {peak['lambda_over_L']:.3f}")
-    print(f"wrote {out}/rao.csv, fig5_vbm_rao.png, fig8_vsf_rao.png")
+    print(f"wrote {out}/rao.csv, rao.nc, fig5_vbm_rao.png, fig8_vsf_rao.png")
     return 0
 
 
@@ -95,6 +97,8 @@ def register(sub) -> None:
                    help="dask.distributed scheduler address (default: local processes)")
     s.add_argument("--radiation", choices=["convolution", "state-space"],
                    default="convolution", help="Hydro FMU radiation_model")
+    s.add_argument("--coarse", action="store_true",
+                   help="coarse hydrodynamic database (shipped for issc_6750teu)")
     s.add_argument("--out", default="results/rao")
     s.add_argument("--resume", action="store_true",
                    help="keep the points already in OUT/rao.jsonl, run the rest")

@@ -17,11 +17,12 @@ import numpy as np
 
 from ..coupling import coupled_system
 from ..frequency_domain import response
+from ..results import run_dataset, write_run
 from ..schemes import scheme as named_scheme, scheme_name
 from .checks import check_run
 from .prepare import prepare
 from orchestrator.fit import steady_amplitude
-from orchestrator.master import run as run_master
+from orchestrator.master import MasterError, run as run_master
 from orchestrator.system import Scheme
 
 LOG = logging.getLogger(__name__)
@@ -46,18 +47,23 @@ class WaveRun:
     amplitudes: dict = field(default_factory=dict)   # name -> TD amplitude array
     reference: dict = field(default_factory=dict)    # name -> FD amplitude array
     settled: bool = True
+    phases: dict = field(default_factory=dict)       # name -> TD phase (deg, vs the crest)
+    reference_phases: dict = field(default_factory=dict)   # name -> FD phase (deg)
+    dataset: object = None             # the self-describing Dataset (hydroelastic.results)
 
     def error(self, name, j):
         return self.amplitudes[name][j] / self.reference[name][j] - 1
 
 
-def _section_amplitudes(ds, prefix, n, t, omega):
-    amps, settled = [], True
-    for j in range(n):
-        s = steady_amplitude(t, ds[f"structure.{prefix}[{j + 1}]"].values, omega)
-        amps.append(s.amplitude)
-        settled &= s.settled
-    return np.array(amps), settled
+def _fit(t, y, omega):
+    s = steady_amplitude(t, y, omega)
+    return s.amplitude, math.degrees(s.last.phase), s.settled
+
+
+def _fits(t, Y, omega):
+    """Amplitudes, phases (deg) and settle flags of the columns of Y (n_t, n)."""
+    a, p, ok = zip(*(_fit(t, Y[:, j], omega) for j in range(Y.shape[1])))
+    return np.array(a), np.array(p), all(ok)
 
 
 def wave_system(case, structure: str, lambda_over_L: float, *, dt=None, periods=PERIODS,
@@ -86,16 +92,40 @@ def wave_system(case, structure: str, lambda_over_L: float, *, dt=None, periods=
     return system, p, omega
 
 
-def steady_amplitudes(ds, n_sections: int, omega: float):
-    """Steady amplitudes of M[j], V[j], heave (q[1]) and pitch (q[2]) of a run, and
-    whether all of them passed the settle test."""
+def steady_amplitudes(ds, case, basis: str, omega: float):
+    """Steady amplitudes and phases (deg, relative to the wave crest at midship) of M[j],
+    V[j], the deflection at the sections, heave (q[1]) and pitch (q[2]) of a run, and
+    whether the section loads and the heave passed the settle test.
+
+    Returns ``(amplitudes, phases, settled)``, dicts of arrays keyed M, V, w, heave, pitch.
+    """
+    from ..results import recorded_deflection
     t = ds["time"].values
-    M, ok_m = _section_amplitudes(ds, "M", n_sections, t, omega)
-    V, ok_v = _section_amplitudes(ds, "V", n_sections, t, omega)
-    heave = steady_amplitude(t, ds["structure.q[1]"].values, omega)
-    pitch = steady_amplitude(t, ds["structure.q[2]"].values, omega)
-    return (dict(M=M, V=V, heave=np.array([heave.amplitude]), pitch=np.array([pitch.amplitude])),
-            bool(ok_m and ok_v and heave.settled))
+    n = len(case.x_sections)
+    amps, phases, ok = {}, {}, True
+    for key in ("M", "V"):
+        Y = np.stack([ds[f"structure.{key}[{j + 1}]"].values for j in range(n)], axis=1)
+        amps[key], phases[key], settled = _fits(t, Y, omega)
+        ok &= settled
+    amps["w"], phases["w"], _ = _fits(t, recorded_deflection(ds, case, basis), omega)
+    for key, q in (("heave", 1), ("pitch", 2)):
+        a, p, settled = _fit(t, ds[f"structure.q[{q}]"].values, omega)
+        amps[key], phases[key] = np.array([a]), np.array([p])
+        if key == "heave":
+            ok &= settled
+    return amps, phases, bool(ok)
+
+
+def reference_amplitudes(fd, case, basis: str, k: int = 0):
+    """Amplitudes and phases of the frequency-domain response at its k-th frequency, with
+    the same keys as :func:`steady_amplitudes`."""
+    from ..results import phase_deg, section_basis
+    X = dict(M=fd["bending_moment"].values[k], V=fd["shear_force"].values[k],
+             w=fd["w"].values[k] @ section_basis(case, basis),
+             heave=np.atleast_1d(fd["heave"].values[k]),
+             pitch=np.atleast_1d(fd["pitch"].values[k]))
+    return ({key: np.abs(v) for key, v in X.items()},
+            {key: phase_deg(v) for key, v in X.items()})
 
 
 def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PERIODS,
@@ -112,18 +142,25 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
                                    structure_parameters=structure_parameters)
     case = p.case
     h = system.step_size
-    ds = run_master(system, progress=progress, out_dir=out_dir,
-                    stem=f"{case.name}_{structure}_lol{lambda_over_L:.3f}")
+    stem = f"{case.name}_{structure}_lol{lambda_over_L:.3f}"
+    try:
+        ds = run_master(system, progress=progress)
+    except (MasterError, KeyboardInterrupt) as err:    # keep the record of what ran
+        if out_dir is not None and getattr(err, "results", None) is not None:
+            status = "interrupted" if isinstance(err, KeyboardInterrupt) else \
+                f"failed: {str(err).splitlines()[0]}"
+            write_run(run_dataset(case, err.results, p, system, status=status), out_dir, stem)
+        raise
     xs = np.asarray(case.x_sections)
-    amplitudes, settled = steady_amplitudes(ds, len(xs), omega)
+    amplitudes, phases, settled = steady_amplitudes(ds, case, p.basis, omega)
     fd = response(case, structure, p.database, [omega])
+    reference, reference_phases = reference_amplitudes(fd, case, p.basis)
     run = WaveRun(case.name, structure, lambda_over_L, omega, h, ds, xs,
-                  amplitudes=amplitudes,
-                  reference=dict(M=np.abs(fd["bending_moment"].values[0]),
-                                 V=np.abs(fd["shear_force"].values[0]),
-                                 heave=np.abs(fd["heave"].values),
-                                 pitch=np.abs(fd["pitch"].values)),
-                  settled=settled)
+                  amplitudes=amplitudes, reference=reference, settled=settled,
+                  phases=phases, reference_phases=reference_phases)
+    run.dataset = run_dataset(case, ds, p, system, run)
+    if out_dir is not None:
+        write_run(run.dataset, out_dir, stem)
     if not run.settled:
         LOG.warning("%s %s lambda/L %.3f: amplitudes not settled after %d periods",
                     case.name, structure, lambda_over_L, periods)

@@ -18,14 +18,14 @@ import numpy as np
 
 from orchestrator.master import MasterError, run as run_master
 
-from ..case import resolve
+from ..case import basis_of, resolve
 from ..frequency_domain import response
 from ..schemes import RUN_SCHEMES, scheme
 from .checks import check_run
 from .journal import point_key
 from .pool import run_jobs
 from .prepare import prepare
-from .runs import PERIODS, steady_amplitudes, wave_run, wave_system
+from .runs import PERIODS, reference_amplitudes, steady_amplitudes, wave_run, wave_system
 
 LOG = logging.getLogger(__name__)
 
@@ -36,23 +36,24 @@ RADIATION = {"convolution": 0, "state-space": 1, "state_space": 1}
 def _rao_job(job):
     """One RAO point: the co-simulation and its amplitude fits (no FD reference)."""
     t0 = time.perf_counter()
-    case, structure, lol, dt, periods, radiation, build_dir = job
-    p = prepare(case, structure, build_dir)
+    case, structure, lol, dt, periods, radiation, build_dir, coarse = job
+    p = prepare(case, structure, build_dir, coarse=coarse)
     case = p.case
     hp = {"radiation_model": RADIATION[radiation]} if radiation != "convolution" else None
     system, p, omega = wave_system(case, structure, lol, dt=dt, periods=periods, prepared=p,
                                    hydro_parameters=hp)
     ds = run_master(system)
-    amps, settled = steady_amplitudes(ds, len(case.x_sections), omega)
+    amps, phases, settled = steady_amplitudes(ds, case, p.basis, omega)
     return dict(structure=structure, lambda_over_L=lol, omega=omega,
                 step_size=system.step_size, settled=settled,
                 amplitudes={k: v.tolist() for k, v in amps.items()},
+                phases={k: v.tolist() for k, v in phases.items()},
                 seconds=time.perf_counter() - t0, pid=os.getpid())
 
 
 def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: int = 2,
               scheduler=None, radiation: str = "convolution", build_dir=None,
-              progress=None, journal=None) -> list:
+              progress=None, journal=None, coarse: bool = False) -> list:
     """RAO points over lambda/L: the co-simulations on the pool, the FD reference beside.
 
     Returns one dict per (structure, lambda/L): ``structure``, ``lambda_over_L``,
@@ -77,50 +78,92 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
     lambdas = [float(v) for v in lambdas]
     refs = {}
     for s in structures:          # build once in the parent; forked workers inherit it
-        p = prepare(case, s, build_dir)
+        p = prepare(case, s, build_dir, coarse=coarse)
         omegas = [case.wave_frequency(lol) for lol in lambdas]
         check_run(case, s, p.database, omegas, dt, periods, "gauss-seidel")
         fd = response(case, s, p.database, omegas)
         refs[s] = fd
-    jobs = [(case, s, lol, dt, periods, radiation, build_dir) for s in structures
+    jobs = [(case, s, lol, dt, periods, radiation, build_dir, coarse) for s in structures
             for lol in lambdas]
     weight = {"fem": 4.0}
     rows = run_jobs(_rao_job, jobs, scheduler=scheduler, processes=processes,
                     progress=progress, journal=journal,
                     key=lambda j: point_key(study="rao", case=case.key(), structure=j[1],
                                             lambda_over_L=j[2], dt=j[3], periods=j[4],
-                                            radiation=j[5]),
+                                            radiation=j[5], coarse=j[7]),
                     cost=lambda j: weight.get(j[1], 1.0) / math.sqrt(j[2]))
     for row in rows:
         fd = refs[row["structure"]]
         k = lambdas.index(row["lambda_over_L"])
-        row["reference"] = dict(M=np.abs(fd["bending_moment"].values[k]).tolist(),
-                                V=np.abs(fd["shear_force"].values[k]).tolist(),
-                                heave=[float(np.abs(fd["heave"].values[k]))],
-                                pitch=[float(np.abs(fd["pitch"].values[k]))])
+        amp, ph = reference_amplitudes(fd, case, basis_of(row["structure"]), k)
+        row["reference"] = {key: v.tolist() for key, v in amp.items()}
+        row["reference_phases"] = {key: v.tolist() for key, v in ph.items()}
     return rows
 
 
-def rao_table(case, rows) -> list[dict]:
-    """Rows of rao.csv: lambda_over_L, omega, heave, pitch, M_nd@x/L, V_nd@x/L (+ _fd)."""
-    sc = case.scales()
+def rao_table(case, rows, reference_only: bool = False) -> list[dict]:
+    """Rows of ``rao.csv``: per structure and lambda/L the co-simulation and its
+    frequency-domain reference (suffix ``_fd``), nondimensional (docs/conventions.md
+    section 6) with phases in degrees relative to the wave crest at midship
+    (section 2): ``heave`` (heave / A), ``pitch`` (pitch / (A k)), and at each output
+    section (tag x/L with 3 decimals) ``M_nd@x/L`` = VBM / (rho g A L^2 B),
+    ``V_nd@x/L`` = VSF / (rho g A L B), ``w_nd@x/L`` = deflection / A and the phases
+    ``M_phase@x/L``, ``V_phase@x/L``, ``w_phase@x/L``.  :func:`rao_units` gives each
+    column's unit.  ``reference_only``: rows with the reference alone (``reference.csv``,
+    no suffix)."""
     table = []
     for r in rows:
-        d = dict(structure=r["structure"], lambda_over_L=r["lambda_over_L"], omega=r["omega"],
-                 step_size=r["step_size"], settled=r["settled"])
-        for src, suffix in ((r["amplitudes"], ""), (r["reference"], "_fd")):
-            d["heave" + suffix] = src["heave"][0] / case.wave_amplitude
-            d["pitch" + suffix] = src["pitch"][0] / (case.wave_amplitude * case.wave_number(r["omega"]))
-        for j, x in enumerate(case.x_sections):
-            tag = f"{x / case.length:.3f}"
-            d[f"M_nd@{tag}"] = r["amplitudes"]["M"][j] / sc["M"]
-            d[f"M_nd@{tag}_fd"] = r["reference"]["M"][j] / sc["M"]
-        for j, x in enumerate(case.x_sections):
-            tag = f"{x / case.length:.3f}"
-            d[f"V_nd@{tag}"] = r["amplitudes"]["V"][j] / sc["V"]
-            d[f"V_nd@{tag}_fd"] = r["reference"]["V"][j] / sc["V"]
+        d = dict(structure=r["structure"], lambda_over_L=r["lambda_over_L"], omega=r["omega"])
+        if reference_only:
+            _rao_columns(case, d, r["omega"], r["reference"], r["reference_phases"], "")
+        else:
+            d.update(step_size=r["step_size"], settled=r["settled"])
+            _rao_columns(case, d, r["omega"], r["amplitudes"], r.get("phases", {}), "")
+            _rao_columns(case, d, r["omega"], r["reference"], r.get("reference_phases", {}),
+                         "_fd")
         table.append(d)
-    return table
+    return _ordered(table)
+
+
+def _rao_columns(case, d, omega, amp, ph, suffix) -> None:
+    sc = dict(case.scales(), w=case.wave_amplitude)
+    d["heave" + suffix] = amp["heave"][0] / case.wave_amplitude
+    d["pitch" + suffix] = amp["pitch"][0] / (case.wave_amplitude * case.wave_number(omega))
+    for key in ("heave", "pitch"):
+        if key in ph:
+            d[f"{key}_phase{suffix}"] = ph[key][0]
+    for key in ("M", "V", "w"):
+        if key not in amp:
+            continue
+        for j, x in enumerate(case.x_sections):
+            tag = f"{x / case.length:.3f}"
+            d[f"{key}_nd@{tag}{suffix}"] = amp[key][j] / sc[key]
+            if key in ph:
+                d[f"{key}_phase@{tag}{suffix}"] = ph[key][j]
+
+
+def _ordered(table):
+    """Each co-simulation column followed by its reference (``_fd``) column."""
+    if not table or not any(k.endswith("_fd") for k in table[0]):
+        return table
+    keys = [k for k in table[0] if not k.endswith("_fd")]
+    order = []
+    for k in keys:
+        order.append(k)
+        if k + "_fd" in table[0]:
+            order.append(k + "_fd")
+    return [{k: d[k] for k in order} for d in table]
+
+
+def rao_units(column: str) -> str:
+    """The unit of a column of :func:`rao_table`."""
+    if column in ("structure", "settled"):
+        return ""
+    if column == "omega":
+        return "rad/s"
+    if column == "step_size":
+        return "s"
+    return "deg" if "_phase" in column else "-"
 
 
 def _convergence_point(case, structure, lambda_over_L, name, n, extrapolation, periods,
