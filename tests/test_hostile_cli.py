@@ -170,3 +170,16 @@ def test_version_and_no_traceback_in_a_subprocess(tmp_path):
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.strip().count("\n") == 0 and r.stderr.startswith("error: ")
+
+
+def test_every_option_has_help_and_every_command_an_example():
+    import argparse
+
+    from hydroelastic.cli import EXAMPLES, make_parser
+    p = make_parser()
+    sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction))
+    for name, sp in sub.choices.items():
+        bare = [a.option_strings or a.dest for a in sp._actions if not a.help]
+        assert not bare, (name, bare)
+        assert name in EXAMPLES and "examples:" in sp.format_help(), name
+        assert "-q, --quiet" in sp.format_help()

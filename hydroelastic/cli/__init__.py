@@ -23,16 +23,95 @@ COMMAND_MODULES = ("hydroelastic.cli.case", "hydroelastic.cli.runs", "hydroelast
                    "hydroelastic.cli.lab", "hydroelastic.cli.export")
 
 
+#: help of the options that many commands share (by argparse dest)
+SHARED_HELP = {
+    "structure": "structure model: modal (analytic modes, Duhamel), fem (Hermite FE, "
+                 "Newmark) or both",
+    "out": "output folder (created if missing)",
+    "processes": "worker processes of the local pool",
+    "lambda_over_L": "wave length / hull length L",
+    "extrapolation": "extrapolation of the coupling inputs over a step",
+    "n_modes": "number of dry modes to list",
+    "basis": "interface basis: modal (the structure's modes) or stations (the FE nodes)",
+    "no_hydro": "structure FMUs only (no hydrodynamic database needed)",
+    "force": "rebuild the FMUs even if they are up to date",
+    "schemes": "comma list of scheme presets (hydroelastic.schemes)",
+    "radiation": "Hydro FMU radiation memory: IRF convolution or state space",
+    "scheme": "coupling scheme preset (hydroelastic.schemes)",
+    "relaxation": "override the preset's relaxation of the iterative scheme",
+    "omega0": "override the initial (or constant) relaxation factor",
+    "tolerance": "override the iteration tolerance",
+    "max_iterations": "override the iteration limit per step",
+    "scale": "added-mass (or mass) scale of the cell",
+    "format": "ssp (SSP 1.0 package), osp (OSP-IS folder for libcosim) or both",
+    "loader": "libcosim loader (auto: by what --system holds)",
+    "steps": "number of steps",
+    "build_dir": "FMU folder (default: the user cache folder)",
+}
+#: one or two examples per command, shown at the end of its --help
+EXAMPLES = {
+    "demo": "hydroelastic demo\n  hydroelastic demo --case issc_6750teu --lambdas 0.5:2:7",
+    "run": "hydroelastic run --structure modal --lambda-over-L 1.0\n"
+           "  hydroelastic run --case my_ship.toml --scheme iterative --dt 0.1 --out results/r1",
+    "rao": "hydroelastic rao --structure both --lambda-over-L 0.3:3.0:28\n"
+           "  hydroelastic rao --radiation state-space --out results/rao --resume",
+    "reference": "hydroelastic reference --lambda-over-L 0.5,1,2",
+    "convergence": "hydroelastic convergence --steps 20,40,80 --out results/conv.csv",
+    "database": "hydroelastic database --case my_ship.toml --basis stations",
+    "build": "hydroelastic build --case my_ship.toml --out build/my_ship",
+    "modes": "hydroelastic modes --case issc_6750teu --n-modes 8",
+    "sea-states": "hydroelastic sea-states --scatter scatter.csv --structure modal --resume",
+    "coupling-study": "hydroelastic coupling-study --steps 25,50 --scales 0.1,1,3",
+    "coupling-run": "hydroelastic coupling-run --variant hydro --scheme iqn-ils --scale 3",
+    "export-system": "hydroelastic export-system --structure modal --format both --out sys",
+    "cosim": "hydroelastic cosim --system sys --compare",
+    "cross-check": "hydroelastic cross-check --out xc",
+    "fmu-table": "hydroelastic fmu-table --out fmus.md",
+    "bench": "hydroelastic bench -- --quick",
+}
+
+
+def _finish_subparser(name: str, parser: argparse.ArgumentParser) -> None:
+    """Defaults in the help, shared help texts, examples, and -v / -q on every command."""
+    parser.formatter_class = _DefaultsFormatter
+    for action in parser._actions:
+        if not action.help and action.dest in SHARED_HELP:
+            action.help = SHARED_HELP[action.dest]
+    if name in EXAMPLES:
+        parser.epilog = "examples:\n  " + EXAMPLES[name]
+        parser.formatter_class = _ExamplesFormatter
+    parser.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                        help="log progress details (and an internal error's traceback)")
+    parser.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                        help="log errors only")
+
+
+class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows a default unless it is None or False (a help that says 'default ...')."""
+
+    def _get_help_string(self, action):
+        if action.default in (None, False) or "default" in (action.help or ""):
+            return action.help
+        return super()._get_help_string(action)
+
+
+class _ExamplesFormatter(_DefaultsFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults in the help and the examples as written."""
+
+
 def make_parser() -> argparse.ArgumentParser:
     from .. import __version__
     p = argparse.ArgumentParser(prog="hydroelastic", description=(
         "Time-domain hydroelastic analysis of ships as FMI co-simulation units."))
     p.add_argument("-v", "--verbose", action="store_true",
                    help="log progress details (and show the traceback of an internal error)")
+    p.add_argument("-q", "--quiet", action="store_true", help="log errors only")
     p.add_argument("--version", action="version", version=f"hydroelastic {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
+    for name, parser in sub.choices.items():
+        _finish_subparser(name, parser)
     return p
 
 
@@ -41,7 +120,8 @@ def main(argv=None) -> int:
     co-simulation, an internal error), 2 a usage error (a bad case, option or file),
     130 interrupted by Ctrl-C, 143 by SIGTERM; the message is one line on stderr."""
     args = make_parser().parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+    level = logging.ERROR if args.quiet else logging.INFO if args.verbose else logging.WARNING
+    logging.basicConfig(level=level,
                         format="%(levelname)s %(name)s: %(message)s")
     from orchestrator import interrupt
     from orchestrator.master import MasterError
