@@ -52,7 +52,7 @@ from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
 
 import numpy as np
-from pythonfmu import Fmi2Slave
+from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real
 
@@ -91,6 +91,9 @@ class HydroelasticSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        # set below from config.json (default_stop, default_step): the DefaultExperiment
+        # of the modelDescription, so that a host's plain "simulate" runs something
+        self.default_experiment = None
         self.author = "hydroelastic toolkit"
         self.license = "MIT"
         self._units = {}
@@ -117,6 +120,10 @@ class HydroelasticSlave(Fmi2Slave):
         if res is not None and (res / "data.npz").exists():
             with np.load(res / "data.npz") as z:
                 self.data = {k: z[k] for k in z.files}
+        if "default_stop" in self.config:
+            self.default_experiment = DefaultExperiment(
+                start_time=0.0, stop_time=float(self.config["default_stop"]),
+                step_size=float(self.config["default_step"]))
 
     # --- variables -----------------------------------------------------------
     def register_table(self, table, context=None):

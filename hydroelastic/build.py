@@ -28,13 +28,24 @@ def structure_config(case, kind: str, basis: str, beam=None) -> dict:
     b = basis_from_case(case, basis, beam)
     units, force_units = dof_units(basis, b.n_dof)
     x_dof = [float("nan")] * b.n_dof if basis == "modal" else b.x_nodes.tolist()
+    # DefaultExperiment: 20 periods of the first elastic dry mode, 50 steps each (with no
+    # input the FMU rests; q_start gives a free vibration)
+    T1 = 2 * math.pi / float(np.min(_first_elastic_frequency(beam, case)))
     return dict(case=case.name, case_key=case.key(), kind=kind, basis=basis,
+                default_stop=round(20 * T1, 6), default_step=round(T1 / 50, 9),
                 basis_signature=b.signature(), dof_names=b.names, dof_units=units,
                 dof_force_units=force_units, x_dof=x_dof, beam=beam_to_dict(beam),
                 n_elastic_modes=case.n_elastic_modes,
                 n_elastic_modes_output=case.n_elastic_modes,
                 n_elements=case.n_elements, x_sections=list(case.x_sections),
                 damping_ratio=case.damping_ratio)
+
+
+def _first_elastic_frequency(beam, case) -> float:
+    """The first elastic dry frequency (rad/s) of a case's beam (a 20-element FE model)."""
+    from fmus.structure.fem import BeamFE
+    w, _ = BeamFE(beam, 20).dry_modes(1)
+    return float(w[0])
 
 
 def build_structure_fmu(case, kind: str, out_dir, basis: str | None = None, database=None,
@@ -79,6 +90,8 @@ def hydro_config(case, basis: str, database) -> tuple[dict, dict]:
                   wave_amplitude=case.wave_amplitude, wave_frequency=omega_1,
                   wave_heading=float(case.headings[0]),
                   ramp_time=round(3 * 2 * math.pi / omega_1, 6),
+                  default_stop=round(40 * 2 * math.pi / omega_1, 6),
+                  default_step=round(2 * math.pi / omega_1 / 50, 9),
                   memory_time=min(case.memory_time, c.irf_duration))
     if c.ss_A is not None:        # state-space realisation (radiation_model = 1)
         config["state_space"] = c.ss_info

@@ -82,3 +82,28 @@ def test_rao_netcdf_carries_its_normalisation(tmp_path):
         float(rows[1]["M_nd@0.500_fd [-]"]), rel=0.01)
     assert abs(float(rows[1]["M_phase@0.500 [deg]"])
                - float(rows[1]["M_phase@0.500_fd [deg]"])) < 1.0
+
+
+def test_fmus_carry_a_default_experiment_that_runs(tmp_path):
+    """fmpy.simulate_fmu(fmu) with no arguments runs something meaningful: the Hydro FMU
+    40 wave periods of the case's wave (its excitation and elevation), a structure FMU 20
+    periods of its first elastic dry mode."""
+    import fmpy
+    from hydroelastic.build import build_hydro_fmu, build_structure_fmu
+    from hydroelastic.case import resolve
+    from hydroelastic.hydrodynamics.database import load_database
+    case = resolve("paper_barge")
+    db = load_database(case, "modal", build=False)
+    hydro = build_hydro_fmu(case, "modal", tmp_path, db)
+    structure = build_structure_fmu(case, "modal", tmp_path, "modal", db)
+    T = 2 * math.pi / case.wave_frequency(1.0)
+    de = fmpy.read_model_description(str(hydro)).defaultExperiment
+    assert float(de.stopTime) == pytest.approx(40 * T, rel=1e-6)
+    assert float(de.stepSize) == pytest.approx(T / 50, rel=1e-6)
+    r = fmpy.simulate_fmu(str(hydro))
+    late = r["time"] > 10 * T
+    assert np.max(np.abs(r["eta"][late])) == pytest.approx(case.wave_amplitude, rel=1e-3)
+    de = fmpy.read_model_description(str(structure)).defaultExperiment
+    assert float(de.stepSize) == pytest.approx(2 * math.pi / 3.0775 / 50, rel=1e-3)
+    r = fmpy.simulate_fmu(str(structure), start_values={"q_start[3]": 0.01})
+    assert np.max(np.abs(r["q[3]"])) == pytest.approx(0.01, rel=0.05)
