@@ -18,15 +18,9 @@ scales, FMU interface): ``docs/conventions.md``.
 """
 from __future__ import annotations
 
-from importlib import metadata as _metadata
-
 from .case import Case, CaseError, builtin_cases, structures
 from .case import resolve as load_case
-
-try:
-    __version__ = _metadata.version("hydroelastic")
-except _metadata.PackageNotFoundError:     # a source tree that is not installed
-    __version__ = "0+unknown"
+from .version import __version__
 
 __all__ = ["Case", "CaseError", "builtin_cases", "load_case", "run", "rao", "reference",
            "structures", "__version__"]

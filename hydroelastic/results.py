@@ -84,7 +84,7 @@ def _sha256(path) -> str:
 
 def provenance(case, prepared=None, system=None) -> dict:
     """Global attributes naming where a result comes from."""
-    from . import __version__
+    from .version import __version__
     text = ""
     if case.source and Path(case.source).is_file():
         text = Path(case.source).read_text(encoding="utf-8", errors="replace")

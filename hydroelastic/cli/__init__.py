@@ -20,7 +20,8 @@ import sys
 
 #: the command modules, in the order their commands appear in ``--help``
 COMMAND_MODULES = ("hydroelastic.cli.case", "hydroelastic.cli.runs", "hydroelastic.cli.sweeps",
-                   "hydroelastic.cli.lab", "hydroelastic.cli.export")
+                   "hydroelastic.cli.lab", "hydroelastic.cli.export", "hydroelastic.cli.plots",
+                   "hydroelastic.cli.loads")
 
 
 #: help of the options that many commands share (by argparse dest)
@@ -68,6 +69,7 @@ EXAMPLES = {
     "cross-check": "hydroelastic cross-check --out xc",
     "fmu-table": "hydroelastic fmu-table --out fmus.md",
     "bench": "hydroelastic bench -- --quick",
+    "plots": "hydroelastic plots --case issc_6750teu --coarse\n  hydroelastic plots --run --out figs",
 }
 
 
@@ -100,7 +102,7 @@ class _ExamplesFormatter(_DefaultsFormatter, argparse.RawDescriptionHelpFormatte
 
 
 def make_parser() -> argparse.ArgumentParser:
-    from .. import __version__
+    from ..version import __version__
     p = argparse.ArgumentParser(prog="hydroelastic", description=(
         "Time-domain hydroelastic analysis of ships as FMI co-simulation units."))
     p.add_argument("-v", "--verbose", action="store_true",

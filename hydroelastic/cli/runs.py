@@ -136,6 +136,16 @@ def cmd_demo(args) -> int:
     cmd_modes(argparse.Namespace(case=case.name, n_modes=6, elements=None,
                                  out=str(out / "modes.csv")))
     print()
+    from .. import plots
+    from ..hydrodynamics.database import DatabaseError, load_database
+    try:                     # the shipped databases: full ones where shipped, else coarse
+        load_database(case, "modal", build=False, progress=False)
+        coarse = False
+    except DatabaseError:
+        coarse = True
+    figs = plots.case_figures(case, out, coarse=coarse)
+    print(f"figures 1-4 and hydrodynamic diagnostics: {', '.join(f.name for f in figs)}")
+    print()
     cmd_run(argparse.Namespace(case=case.name, structure="both", lambda_over_L=1.0, dt=None,
                                t_end=None, out=str(out), scheme=DEFAULT_SCHEME,
                                extrapolation="linear", coarse=False))
@@ -143,12 +153,12 @@ def cmd_demo(args) -> int:
     cmd_rao(argparse.Namespace(case=case.name, structure="both", lambda_over_L=args.lambdas,
                                dt=None, out=str(out), processes=args.processes,
                                scheduler=None, radiation="convolution", resume=False))
-    print(f"\ndemo done in {time.perf_counter() - t0:.0f} s; figures 5-10 in {out}/")
+    print(f"\ndemo done in {time.perf_counter() - t0:.0f} s; figures 1-10 in {out}/")
     return 0
 
 
 def register(sub) -> None:
-    s = sub.add_parser("demo", help="the main job: figures 5-10 of the paper for a case")
+    s = sub.add_parser("demo", help="the main job: figures 1-10 of the paper for a case")
     add_case(s)
     s.add_argument("--out", default="results/demo")
     s.add_argument("--lambdas", default="0.3:3.0:28", help="RAO points first:last:count")

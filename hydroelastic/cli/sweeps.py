@@ -6,6 +6,7 @@ from pathlib import Path
 
 from .common import (Bar, add_case, add_structure, lambdas, out_folder, positive_float,
                      positive_int, write_csv)
+from .loads import add_design_options
 
 
 def cmd_rao(args) -> int:
@@ -51,15 +52,22 @@ def cmd_rao(args) -> int:
 
 
 def cmd_sea_states(args) -> int:
-    """Irregular sea states of a scatter file: VBM statistics and series."""
+    """Irregular sea states of a scatter file: section-load statistics, series and design
+    values (time domain beside frequency domain; fatigue with --section-modulus)."""
+    from ..case import resolve
     from ..studies.sea_states import sea_states
+    from .loads import design_summary
+    case = resolve(args.case)
     t0 = time.perf_counter()
     bar = Bar("sea states")
     try:
-        rows = sea_states(args.case, args.scatter, structure=args.structure, dt=args.dt,
+        rows = sea_states(case, args.scatter, structure=args.structure, dt=args.dt,
                           processes=args.processes, scheduler=args.scheduler,
                           radiation=args.radiation, out_dir=out_folder(args.out),
-                          progress=bar, resume=args.resume)
+                          progress=bar, resume=args.resume, analysis=not args.no_analysis,
+                          section_modulus=args.section_modulus, sn_curve=args.sn_curve,
+                          scf=args.scf, split_fraction=args.split_fraction,
+                          figures=not args.no_figures)
     finally:
         bar.close()
     print(f"{len(rows)} sea states in {time.perf_counter() - t0:.1f} s "
@@ -70,6 +78,14 @@ def cmd_sea_states(args) -> int:
         print(f"{r['name']:>8} {r['Hs']:5.2f} {r['Tp']:5.2f} {r['heading_deg']:5.0f} "
               f"{r['duration_s']:7.0f} {r['std_M']:12.4e} {r['max_M']:12.4e} {r['min_M']:12.4e}")
     print(f"wrote {args.out}/sea_states.csv and vbm_<name>.csv / .nc per sea state")
+    if not args.no_analysis:
+        print("midship VBM (N m; sag max > 0, hog max = |min|; MPM TD from the Weibull fit, "
+              "FD Rayleigh; +-1 rec: std error of one record's std):")
+        for line in design_summary(rows, case):
+            print(line)
+        print(f"wrote {args.out}/short_term.csv, loads_<name>.csv / .nc, spectrum_<name>.png, "
+              f"peaks_<name>.png" + (", fatigue.csv" if any(r.get("fatigue") for r in rows)
+                                     else ""))
     return 0
 
 
@@ -107,8 +123,8 @@ def register(sub) -> None:
                                           "statistics and series")
     add_case(s)
     s.add_argument("--scatter", required=True,
-                   help="CSV with Hs, Tp, heading_deg, duration_s (optional gamma, spectrum, "
-                        "seed, name)")
+                   help="CSV with Hs, Tp (or Tz), heading_deg, duration_s (optional gamma, "
+                        "spectrum, seed, name, n_seeds, occurrences)")
     add_structure(s, both=False)
     s.add_argument("--dt", type=positive_float, default=None, help="step (s), default Tp/50")
     s.add_argument("--radiation", choices=["convolution", "state-space"],
@@ -119,6 +135,14 @@ def register(sub) -> None:
     s.add_argument("--out", default="results/sea_states")
     s.add_argument("--resume", action="store_true",
                    help="keep the sea states already in OUT/sea_states.jsonl, run the rest")
+    add_design_options(s)
+    s.add_argument("--split-fraction", type=positive_float, default=None,
+                   help="wave-frequency / springing split at this fraction of the 2-node wet "
+                        "frequency (default 0.75)")
+    s.add_argument("--no-figures", action="store_true",
+                   help="no spectrum_<name>.png / peaks_<name>.png")
+    s.add_argument("--no-analysis", action="store_true",
+                   help="series and midship statistics only (no design values)")
     s.set_defaults(func=cmd_sea_states)
 
     s = sub.add_parser("bench", help="performance benchmark (benchmarks/run.py)")

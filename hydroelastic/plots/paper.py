@@ -1,31 +1,11 @@
-"""Figures in the style of the reference paper (figs. 5-10), PNG with matplotlib (Agg)."""
+"""Figures in the style of the reference paper's results (figs. 5-10): RAOs, time signals
+and distributions of the section loads, co-simulation beside the frequency domain."""
 from __future__ import annotations
 
-from pathlib import Path
+import matplotlib.pyplot as plt
+import numpy as np
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from orchestrator.files import atomic_path  # noqa: E402
-
-STYLE = {"modal": dict(color="tab:blue", label="IRF (modal)"),
-         "fem": dict(color="tab:red", label="TD (FE)")}
-
-
-def _finish(fig, ax, xlabel, ylabel, title, path):
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title, fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    return Path(path)
+from .common import STYLE, _finish
 
 
 def rao_figure(table, column, ylabel, title, path):
