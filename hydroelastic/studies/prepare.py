@@ -32,11 +32,14 @@ class PreparedCase:
 
 
 def fmu_cache(case) -> Path:
-    """Where studies build the FMUs of a case: ``<cache>/fmus/<name>_<key>`` with the
-    cache folder of :func:`hydroelastic.hydrodynamics.database.default_cache_dir`
-    (``$HYDROELASTIC_CACHE`` or ``~/.cache/hydroelastic``)."""
+    """Where studies build the FMUs of a case: ``<cache>/fmus/<name>_<case key>_<runtime
+    hash>`` in the cache folder of
+    :func:`hydroelastic.hydrodynamics.database.default_cache_dir` (``$HYDROELASTIC_CACHE``
+    or ``~/.cache/hydroelastic``).  The runtime's hash is in the name so that two
+    installations of different versions on one machine never rebuild each other's FMUs."""
+    from fmus.build import code_hash
     from ..hydrodynamics.database import default_cache_dir
-    return default_cache_dir() / "fmus" / f"{case.name}_{case.key()[:8]}"
+    return default_cache_dir() / "fmus" / f"{case.name}_{case.key()[:8]}_{code_hash()}"
 
 
 def prepare(case, structure: str, build_dir=None, force: bool = False,
