@@ -21,7 +21,7 @@ import sys
 #: the command modules, in the order their commands appear in ``--help``
 COMMAND_MODULES = ("hydroelastic.cli.case", "hydroelastic.cli.runs", "hydroelastic.cli.sweeps",
                    "hydroelastic.cli.lab", "hydroelastic.cli.export", "hydroelastic.cli.plots",
-                   "hydroelastic.cli.loads")
+                   "hydroelastic.cli.loads", "hydroelastic.cli.interop")
 
 
 #: help of the options that many commands share (by argparse dest)
@@ -69,6 +69,13 @@ EXAMPLES = {
     "cross-check": "hydroelastic cross-check --out xc",
     "fmu-table": "hydroelastic fmu-table --out fmus.md",
     "bench": "hydroelastic bench -- --quick",
+    "import-database": "hydroelastic import-database --wamit run/ship --case my_ship.toml "
+                       "--basis-csv ship_basis.csv --out ship.nc\n"
+                       "  hydroelastic import-database --capytaine box.nc --case box.toml "
+                       "--basis-csv box_basis.csv --origin-x 0 --out box.nc",
+    "export-database": "hydroelastic export-database --format wamit --out wamit\n"
+                       "  hydroelastic export-database --database ship.nc --case my_ship.toml "
+                       "--format all --out interop",
     "plots": "hydroelastic plots --case issc_6750teu --coarse\n  hydroelastic plots --run --out figs",
 }
 
