@@ -20,6 +20,7 @@ from datetime import datetime, timezone
 import numpy as np
 import xarray as xr
 
+from ..hydrodynamics.database import _add_basis  # one place for the basis variables
 from .basis import InteropError
 
 LOG = logging.getLogger(__name__)
@@ -157,16 +158,3 @@ def _ogilvie(ds) -> None:
     d = np.abs(np.diag(A_fit) - np.diag(ds["added_mass_inf"].values))
     ds.attrs["added_mass_inf_ogilvie_rel_diff"] = float(np.max(
         d / np.maximum(np.abs(np.diag(ds["added_mass_inf"].values)), 1e-300)))
-
-
-def _add_basis(ds, basis) -> None:
-    """The basis variables and attributes (as hydroelastic.hydrodynamics.database does)."""
-    x = np.linspace(basis.x_aft, basis.x_fore, 257)
-    ds["basis_shape"] = xr.DataArray(basis(x), dims=("radiating_dof", "x_basis"),
-                                     coords={"x_basis": x})
-    ds["basis_shape"].attrs["long_name"] = "interface fields phi_j(x) (vertical displacement)"
-    if basis.x_nodes is not None:
-        ds["basis_x_nodes"] = xr.DataArray(basis.x_nodes, dims=("node",))
-    ds.attrs.update({"basis_kind": basis.kind, "basis_signature": basis.signature(),
-                     "basis_names": ",".join(basis.names),
-                     "basis_x_aft": basis.x_aft, "basis_x_fore": basis.x_fore})
