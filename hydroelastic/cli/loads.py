@@ -62,9 +62,10 @@ def _levels(text, name, lo, hi) -> tuple:
 
 
 def _transfers(case, structure, cells):
+    from ..case import basis_of
+    from ..hydrodynamics.database import load_database
     from ..loads import spectral
-    from ..studies.prepare import prepare
-    db = prepare(case, structure).database
+    db = load_database(case, basis_of(structure), progress=False)
     heads = np.degrees(np.atleast_1d(db["wave_direction"].values))
     out = {}
     for c in cells:
@@ -85,8 +86,8 @@ def _cell_moments(args, case, cells, quantity, sections, transfers, journal):
     rows = []
     for c in cells:
         key = point_key(study="cell-moments", case=case.key(), structure=args.structure,
-                        quantity=quantity, cell={k: c[k] for k in ("Hs", "Tp", "gamma",
-                                                                   "spectrum", "heading_deg")})
+                        quantity=quantity, sections=[float(case.x_sections[j]) for j in sections],
+                        cell={k: c[k] for k in ("Hs", "Tp", "gamma", "spectrum", "heading_deg")})
         row = journal.get(key)
         if row is None:
             tr = transfers[c["heading_deg"]]
@@ -156,7 +157,62 @@ def cmd_long_term(args) -> int:
                            f"share of Q_LT at the {values[0][0]} value", out /
                            "long_term_contributions.png", label="share")
     _print_long_term(args, case, cells, values, anchor, unit, lt, frac, p, q, xl, t0)
+    if args.sea_states:
+        td = _time_domain_long_term(Path(args.sea_states), case, q, j, levels, report, out,
+                                    args.at_sea_fraction)
+        print(f"time domain ({args.sea_states}: Weibull fits of the cycle maxima of each sea "
+              f"state, weighted by its occurrences): " + "; ".join(
+                  f"{r['level']}: sag {r['value_pos']:.4e}, hog {r['value_neg']:.4e}"
+                  if q == "M" else f"{r['level']}: + {r['value_pos']:.4e}, - "
+                                   f"{r['value_neg']:.4e}" for r in td))
+        print(f"wrote {args.out}/return_values_td.csv")
     return 0
+
+
+def _time_domain_long_term(folder, case, q, j, levels, report, out, at_sea) -> list:
+    """Long term from a finished ``sea-states`` run: per sea state (scatter row) the mean
+    over its seeds of the Weibull fits and of the up-crossing rate, weights from its
+    ``occurrences``; positive (sagging) and negative (hogging) maxima separately."""
+    import csv
+
+    from ..loads import long_term
+    from ..studies.journal import Journal
+    for name in ("sea_states.jsonl", "short_term.csv"):
+        if not (folder / name).is_file():
+            raise FileNotFoundError(f"--sea-states {str(folder)!r}: no {name} (give the --out "
+                                    f"folder of a finished hydroelastic sea-states run)")
+    occ = {}
+    for row in Journal(folder / "sea_states.jsonl", resume=True).done.values():
+        occ[row.get("group", row["name"])] = float(row.get("occurrences", 1.0))
+    x = case.x_sections[j]
+    with (folder / "short_term.csv").open(newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["quantity"] == q
+                and abs(float(r["x_section"]) - x) < 1e-6]
+    if not rows:
+        raise ValueError(f"--sea-states {str(folder)!r}: no {q} rows at x = {x:g} m (a run of "
+                         f"another case?)")
+    groups = {}
+    for r in rows:
+        groups.setdefault(r["group"], []).append(r)
+    names = [g for g in groups if occ.get(g, 0.0) > 0]
+    if not names:
+        raise ValueError(f"--sea-states {str(folder)!r}: the sea states' occurrences sum to 0")
+    mean = lambda g, c: float(np.mean([float(r[c]) for r in groups[g]]))
+    pg = np.array([occ[g] for g in names])
+    nu = np.array([mean(g, "td_upcrossing_rate_hz") for g in names])
+    lts = {side: long_term.LongTerm(pg, nu, long_term.weibull_survival(
+        [mean(g, f"td_weibull_shape_{side}") for g in names],
+        [mean(g, f"td_weibull_scale_{side}") for g in names])) for side in ("pos", "neg")}
+    res = []
+    for lab, pr, _ in levels:
+        if "years" in lab:          # the return period at the time domain's own rate
+            yrs = float(lab.split()[0])
+            pr = 1.0 / lts["pos"].cycles(yrs, at_sea)
+        res.append(dict(level=lab, probability_per_cycle=pr, quantity=q, x_section=x,
+                        value_pos=lts["pos"].value(pr), value_neg=lts["neg"].value(pr),
+                        sea_states=len(names)))
+    report.write_table(out / "return_values_td.csv", res, list(res[0]))
+    return res
 
 
 def _write_long_term(out, case, cells, m0, nu, frac, p, share, values, x, Q, anchor, q, j,
@@ -308,6 +364,9 @@ def register(sub) -> None:
     s.add_argument("--years", default="20,25", help="comma list of return periods (years)")
     s.add_argument("--at-sea-fraction", type=positive_float, default=1.0,
                    help="fraction of the time at sea, for the return periods")
+    s.add_argument("--sea-states", default=None,
+                   help="also the time-domain long term (Weibull fits, sag and hog apart) of "
+                        "a finished sea-states --out folder, weighted by its occurrences")
     s.add_argument("--out", default="results/long_term")
     s.add_argument("--resume", action="store_true",
                    help="keep the cells already in OUT/long_term.jsonl")

@@ -49,9 +49,13 @@ def single_thread_blas() -> bool:
     return done
 
 
-def _init_worker():
+def _init_blas():
     os.environ.update({k: "1" for k in _THREAD_VARS})
     single_thread_blas()
+
+
+def _init_worker():
+    _init_blas()
     # the parent decides about interruptions: a Ctrl-C reaches the whole process
     # group, and the parent terminates its workers itself (see _stop)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -168,6 +172,8 @@ def run_jobs(fn, jobs, *, scheduler=None, processes: int = 2, progress=None,
                 _stop(ex)
                 raise
         return out
+    if processes > 1:        # a pool of one job: the same single-threaded BLAS as a worker,
+        _init_blas()         # so that a resumed point equals its pool run to the last bit
     for k in order:
         finished(k, fn(jobs[k]))
     return out

@@ -1,13 +1,18 @@
-"""Irregular sea states of a scatter file: midship VBM statistics and series.
+"""Irregular sea states of a scatter file: section-load statistics, series and design values.
 
-A scatter file is a CSV with the columns ``Hs`` (m), ``Tp`` (s), ``heading_deg``
-(180 = head seas), ``duration_s`` and optionally ``gamma`` (default 3.3),
-``spectrum`` (``jonswap``/``pm``), ``seed`` (default: the row number) and
-``name``.  Each sea state is one irregular-sea co-simulation (the Hydro FMU's
-``wave_kind`` 1 or 2) with a fixed step ``Tp / 50`` (or ``dt``), ramp ``2 Tp``;
-statistics of the midship VBM over ``t >= 2 ramp``: standard deviation, maximum,
-minimum, largest magnitude, and the series itself (CSV and NetCDF, with its
-turning points, the input of a rainflow count).  The sea states run on the one
+A scatter file is a CSV with the columns ``Hs`` (m), ``Tp`` (s) or ``Tz`` (s, turned
+into the Tp of the spectrum, :func:`hydroelastic.loads.scatter.tz_over_tp`),
+``heading_deg`` (180 = head seas), ``duration_s`` and optionally ``gamma`` (default
+3.3), ``spectrum`` (``jonswap``/``pm``), ``seed`` (default: the row number), ``name``,
+``n_seeds`` (default 1: that many records with seeds seed, seed + 1, ..., named
+``<name>_s<k>``) and ``occurrences`` (a weight, kept in the rows).  Each record is one
+irregular-sea co-simulation (the Hydro FMU's ``wave_kind`` 1 or 2) with a fixed step
+``Tp / 50`` (or ``dt``), ramp ``2 Tp``; statistics over ``t >= 2 ramp``: the midship VBM
+standard deviation, maximum, minimum, largest magnitude, and the series themselves
+(VBM and VSF at every output section; CSV and NetCDF, with the midship turning
+points, the input of a rainflow count).  With ``analysis`` every record also gets the
+design values of :mod:`hydroelastic.loads` (time domain beside frequency domain,
+fatigue with section moduli; docs/design-loads.md).  The sea states run on the one
 pool (:func:`hydroelastic.studies.pool.run_jobs`).
 """
 from __future__ import annotations
@@ -36,15 +41,17 @@ def read_scatter(path) -> list[dict]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"scatter file {str(path)!r} does not exist")
-    with path.open(newline="") as fh:
+    with path.open(newline="", encoding="utf-8-sig") as fh:
         rows = list(csv.DictReader(fh))
-    need = ("Hs", "Tp", "heading_deg", "duration_s")
     if not rows:
         raise ValueError(f"scatter file {path} holds no sea state")
+    period = "Tz" if "Tz" in rows[0] and "Tp" not in rows[0] else "Tp"
+    need = ("Hs", period, "heading_deg", "duration_s")
     missing = [c for c in need if c not in rows[0]]
     if missing:
         raise ValueError(f"scatter file {path}: missing column(s) {', '.join(missing)} "
-                         f"(needed: {', '.join(need)}; optional gamma, spectrum, seed, name)")
+                         f"(needed: Hs, Tp or Tz, heading_deg, duration_s; optional gamma, "
+                         f"spectrum, seed, name, n_seeds, occurrences)")
     out = []
     for k, r in enumerate(rows):
         extra = len(r.get(None) or [])
@@ -54,12 +61,14 @@ def read_scatter(path) -> list[dict]:
             raise ValueError(f"scatter file {path}, row {k + 2} has {n_head + extra - missing} "
                              f"fields; the header has {n_head}")
         try:
-            s = dict(Hs=float(r["Hs"]), Tp=float(r["Tp"]), heading_deg=float(r["heading_deg"]),
+            s = dict(Hs=float(r["Hs"]), Tp=float(r[period]), heading_deg=float(r["heading_deg"]),
                      duration_s=float(r["duration_s"]),
                      gamma=float(r.get("gamma") or 3.3),
                      spectrum=(r.get("spectrum") or "jonswap").strip().lower(),
                      seed=int(r.get("seed") or k),
-                     name=(r.get("name") or f"ss{k + 1:03d}").strip())
+                     name=(r.get("name") or f"ss{k + 1:03d}").strip(),
+                     n_seeds=_n_seeds(r.get("n_seeds"), path, k),
+                     occurrences=float(r.get("occurrences") or 1.0))
         except ValueError as err:
             raise ValueError(f"scatter file {path}, row {k + 2}: {err}") from None
         if s["spectrum"] not in ("jonswap", "pm"):
@@ -67,18 +76,54 @@ def read_scatter(path) -> list[dict]:
                              f"allowed jonswap, pm")
         for c in ("Hs", "Tp", "duration_s", "gamma"):
             if not (s[c] > 0 and math.isfinite(s[c])):
-                raise ValueError(f"scatter file {path}, row {k + 2}: {c} = {s[c]} must be a "
+                raise ValueError(f"scatter file {path}, row {k + 2}: "
+                                 f"{period if c == 'Tp' else c} = {s[c]} must be a "
                                  f"finite number > 0")
+        if not (s["occurrences"] >= 0 and math.isfinite(s["occurrences"])):
+            raise ValueError(f"scatter file {path}, row {k + 2}: occurrences = "
+                             f"{s['occurrences']} must be a finite number >= 0")
+        if period == "Tz":
+            from ..loads.scatter import tz_over_tp
+            s["Tz"] = s["Tp"]
+            s["Tp"] = s["Tz"] / tz_over_tp(s["spectrum"], s["gamma"] if s["spectrum"] ==
+                                           "jonswap" else 1.0)
         if not math.isfinite(s["heading_deg"]):
             raise ValueError(f"scatter file {path}, row {k + 2}: heading_deg = "
                              f"{s['heading_deg']} must be a finite angle (180 = head seas)")
         s["row"] = f"row {k + 2} of {path.name}"
         out.append(s)
     names = [s["name"] for s in out]
+    names += [f"{s['name']}_s{j}" for s in out if s["n_seeds"] > 1 for j in range(s["n_seeds"])]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise ValueError(f"scatter file {path}: sea-state name(s) {', '.join(dup)} used twice "
                          f"(each names its output files)")
+    return out
+
+
+#: at most this many seeds per scatter row
+MAX_SEEDS = 50
+
+
+def _n_seeds(text, path, k) -> int:
+    text = (text or "1").strip() or "1"
+    if not text.isdigit() or not 1 <= int(text) <= MAX_SEEDS:
+        raise ValueError(f"n_seeds = {text!r}; allowed an integer 1-{MAX_SEEDS}")
+    return int(text)
+
+
+def expand_seeds(states) -> list[dict]:
+    """One record per seed: a row with ``n_seeds`` > 1 becomes ``<name>_s<k>`` with seed
+    ``seed + k``; every record carries its ``group`` (the row's name)."""
+    out = []
+    for s in states:
+        n = int(s.get("n_seeds", 1))
+        if n <= 1:
+            out.append(dict(s, group=s.get("group", s["name"])))
+            continue
+        for j in range(n):
+            out.append(dict(s, name=f"{s['name']}_s{j}", seed=int(s["seed"]) + j,
+                            group=s["name"], n_seeds=1))
     return out
 
 
@@ -144,19 +189,24 @@ def _sea_state_job(job):
               gamma=s["gamma"], seed=int(s["seed"]), wave_duration=n * h,
               wave_heading=math.radians(s["heading_deg"]), ramp_time=ramp,
               radiation_model=RADIATION[radiation])
+    record = ([f"structure.M[{k + 1}]" for k in range(len(xs))]
+              + [f"structure.V[{k + 1}]" for k in range(len(xs))] + ["hydro.eta"])
     system = coupled_system(p.structure_fmu, p.hydro_fmu, step_size=h, stop_time=n * h,
-                            hydro_parameters=hp, record=[f"structure.M[{j + 1}]", "hydro.eta"],
+                            hydro_parameters=hp, record=record,
                             name=f"{case.name}_{structure}_{s['name']}")
     ds = run_master(system)
     t = ds["time"].values
-    M = ds[f"structure.M[{j + 1}]"].values
+    M_all = np.stack([ds[f"structure.M[{k + 1}]"].values for k in range(len(xs))], axis=1)
+    V_all = np.stack([ds[f"structure.V[{k + 1}]"].values for k in range(len(xs))], axis=1)
+    M = M_all[:, j]
     sel = t >= 2 * ramp
     Ms = M[sel]
     return dict(s, structure=structure, dt=h, n_steps=n, x_section=xs[j],
-                t_stats_start=2 * ramp, std_M=float(np.std(Ms)), max_M=float(np.max(Ms)),
+                t_stats_start=2 * ramp, wave_duration=n * h, ramp_time=ramp,
+                std_M=float(np.std(Ms)), max_M=float(np.max(Ms)),
                 min_M=float(np.min(Ms)), max_abs_M=float(np.max(np.abs(Ms))),
                 n_samples=int(Ms.size), time=t, M=M, eta=ds["hydro.eta"].values,
-                seconds=time.perf_counter() - t0)
+                M_all=M_all, V_all=V_all, seconds=time.perf_counter() - t0)
 
 
 SUMMARY_COLUMNS = ("name", "Hs", "Tp", "heading_deg", "duration_s", "gamma", "spectrum", "seed",
@@ -164,44 +214,121 @@ SUMMARY_COLUMNS = ("name", "Hs", "Tp", "heading_deg", "duration_s", "gamma", "sp
                    "max_M", "min_M", "max_abs_M")
 
 
-SERIES = ("time", "M", "eta")
+SERIES = ("time", "M", "eta", "M_all", "V_all")
 
 
 def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: int = 2,
                scheduler=None, radiation: str = "convolution", build_dir=None,
-               out_dir=None, progress=None, resume: bool = False) -> list[dict]:
+               out_dir=None, progress=None, resume: bool = False, analysis: bool = True,
+               section_modulus=None, sn_curve: str = "D-air", scf: float = 1.0,
+               split_fraction: float | None = None, figures: bool = True) -> list[dict]:
     """Run the sea states of a scatter (a CSV path or a list of dicts).
 
-    Returns one dict per sea state (the summary columns plus the series ``time``,
-    ``M``, ``eta``).  With ``out_dir`` each sea state's ``vbm_<name>.csv`` (time,
-    eta, M) and ``vbm_<name>.nc`` (the same, the turning points and the statistics
-    as attributes) are written as soon as it finishes, its summary goes to the
-    journal ``sea_states.jsonl``, and ``sea_states.csv`` is written at the end;
-    ``resume`` skips the sea states already in the journal (their series are read
-    back from their ``.nc``).
+    Returns one dict per record (the summary columns plus the series ``time``,
+    ``M`` (midship), ``eta``, ``M_all`` and ``V_all`` (every section), and with
+    ``analysis`` its ``short_term`` and ``fatigue`` rows).  With ``out_dir`` each
+    record's ``vbm_<name>.csv`` (time, eta, midship M), ``vbm_<name>.nc`` (every
+    section's M and V, the midship turning points, the statistics as attributes) and,
+    with ``analysis``, ``loads_<name>.csv`` / ``.nc`` (+ ``fatigue_<name>.csv``, the
+    figures) are written as soon as it finishes, its summary goes to the journal
+    ``sea_states.jsonl``; ``sea_states.csv``, ``short_term.csv`` (and
+    ``short_term_seeds.csv``, ``fatigue.csv``) are written at the end.  ``resume``
+    skips the records already in the journal (their series are read back from their
+    ``.nc`` and analysed again, so changed fatigue options apply).  Section moduli
+    (``section_modulus``: :func:`hydroelastic.loads.fatigue.section_moduli`) switch on
+    the fatigue rows with the S-N curve ``sn_curve`` and the stress concentration
+    factor ``scf``.
     """
     if radiation not in RADIATION:
         raise ValueError(f"radiation = {radiation!r}; allowed: convolution, state-space")
     case = resolve(case)
     states = read_scatter(scatter) if isinstance(scatter, (str, Path)) else list(scatter)
-    check_states(case, states, prepare(case, structure, build_dir).database, dt)
+    states = expand_seeds(states)
+    prepared = prepare(case, structure, build_dir)
+    check_states(case, states, prepared.database, dt)
+    ctx = _analysis_context(case, structure, states, prepared.database, section_modulus,
+                            sn_curve, scf, split_fraction) if analysis else None
     jobs = [(case, structure, s, dt, radiation, build_dir) for s in states]
     out = None if out_dir is None else Path(out_dir)
     journal = None if out is None else Journal(out / "sea_states.jsonl", resume=resume)
+
+    def finished(k, row):
+        if out is not None:
+            write_series(row, out)
+        if ctx is not None:
+            _analyse(row, ctx, case, out, figures)
+
     rows = run_jobs(_sea_state_job, jobs, scheduler=scheduler, processes=processes,
                     progress=progress, cost=lambda j: j[2]["duration_s"] / j[2]["Tp"],
-                    on_result=None if out is None else (
-                        lambda k, row: write_series(row, out)),
+                    on_result=finished if (out is not None or ctx is not None) else None,
                     journal=journal, key=lambda j: point_key(
                         study="sea-state", case=case.key(), structure=j[1], state=j[2],
                         dt=j[3], radiation=j[4]),
-                    to_journal=lambda row: {k: v for k, v in row.items() if k not in SERIES})
+                    to_journal=lambda row: {k: v for k, v in row.items()
+                                            if k not in SERIES + ("short_term", "fatigue")})
     for row in rows:
         if "time" not in row:            # resumed: the series is in its file
             row.update(read_series(row, out))
+            if ctx is not None:
+                _analyse(row, ctx, case, out, figures)
     if out is not None:
         write_summary(rows, out)
+        if ctx is not None:
+            write_loads_tables(rows, out)
     return rows
+
+
+def _analysis_context(case, structure, states, database, section_modulus, sn_curve, scf,
+                      split_fraction) -> dict:
+    """What the analysis of every record needs, checked before the first run."""
+    from ..loads import fatigue, short_term, spectral
+    moduli = fatigue.section_moduli(case, section_modulus)
+    curve = fatigue.parse_curve(sn_curve)
+    if not (scf > 0 and math.isfinite(scf)):
+        raise ValueError(f"--scf = {scf} must be a finite number > 0 (stress concentration "
+                         f"factor)")
+    frac = short_term.SPLIT_FRACTION if split_fraction is None else float(split_fraction)
+    if not 0.2 <= frac <= 1.0:
+        raise ValueError(f"--split-fraction = {frac}: allowed 0.2-1.0 (x the 2-node wet "
+                         f"frequency)")
+    heads = sorted({round(math.radians(s["heading_deg"]) % (2 * math.pi), 9) for s in states})
+    ranges = [spectral.component_range(s["Tp"]) for s in states]
+    band = (min(r[0] for r in ranges), max(r[1] for r in ranges))
+    transfer = {h: spectral.transfer_functions(case, structure, database, h, omega_range=band)
+                for h in heads}
+    return dict(transfer=transfer, moduli=moduli, curve=curve, scf=float(scf),
+                split_fraction=frac)
+
+
+def _analyse(row, ctx, case, out, figures) -> None:
+    from ..loads import report
+    h = round(math.radians(row["heading_deg"]) % (2 * math.pi), 9)
+    res = report.analyse_record(row, ctx["transfer"][h], case,
+                                split_fraction=ctx["split_fraction"], moduli=ctx["moduli"],
+                                curve=ctx["curve"], scf=ctx["scf"])
+    row["short_term"], row["fatigue"] = res["short_term"], res["fatigue"]
+    if out is not None:
+        report.write_state(res, row, out, case, figures=figures)
+
+
+def write_loads_tables(rows, out_dir) -> list:
+    """``short_term.csv`` (every record), ``short_term_seeds.csv`` (mean and standard
+    error over the seeds of a scatter row, when a row has several) and ``fatigue.csv``."""
+    from ..loads import report
+    out = Path(out_dir)
+    st = [r for row in rows for r in row.get("short_term", [])]
+    files = [report.write_table(out / "short_term.csv", st, report.SHORT_TERM_COLUMNS)]
+    if any(row.get("group", row["name"]) != row["name"] for row in rows):
+        summ = report.seed_summary(st)
+        cols = list(summ[0])
+        files.append(report.write_table(out / "short_term_seeds.csv", summ, cols))
+    fat = [r for row in rows for r in row.get("fatigue", [])]
+    if fat:
+        files.append(report.write_table(out / "fatigue.csv", fat, report.FATIGUE_COLUMNS))
+        occ = {row.get("group", row["name"]): float(row.get("occurrences", 1.0)) for row in rows}
+        summ = report.scatter_damage(fat, occ)
+        files.append(report.write_table(out / "fatigue_scatter.csv", summ, list(summ[0])))
+    return files
 
 
 def write_summary(rows, out_dir) -> Path:
@@ -228,15 +355,22 @@ def write_series(r, out_dir) -> Path:
     sel = r["time"] >= r["t_stats_start"]
     tp = turning_points(r["M"][sel])
     attrs = {c: r[c] for c in SUMMARY_COLUMNS}
-    ds = xr.Dataset(
-        {"M_mid": ("time", r["M"], {"unit": "N.m", "description": "midship vertical "
-                                                               "bending moment"}),
-         "eta": ("time", r["eta"], {"unit": "m", "description": "wave elevation, midship"}),
-         "M_reversals": ("reversal", r["M"][sel][tp], {
-             "unit": "N.m", "description": f"turning points of M_mid for t >= "
-                                           f"{r['t_stats_start']} s (rainflow input)"}),
-         "t_reversals": ("reversal", r["time"][sel][tp], {"unit": "s"})},
-        coords={"time": ("time", r["time"], {"unit": "s"})}, attrs=attrs)
+    data = {"M_mid": ("time", r["M"], {"unit": "N.m", "description": "midship vertical "
+                                                                    "bending moment"}),
+            "eta": ("time", r["eta"], {"unit": "m", "description": "wave elevation, midship"}),
+            "M_reversals": ("reversal", r["M"][sel][tp], {
+                "unit": "N.m", "description": f"turning points of M_mid for t >= "
+                                              f"{r['t_stats_start']} s (rainflow input)"}),
+            "t_reversals": ("reversal", r["time"][sel][tp], {"unit": "s"})}
+    coords = {"time": ("time", r["time"], {"unit": "s"})}
+    if "M_all" in r:
+        data["M"] = (("time", "x_section"), r["M_all"], {
+            "unit": "N.m", "description": "vertical bending moment, positive sagging"})
+        data["V"] = (("time", "x_section"), r["V_all"], {
+            "unit": "N", "description": "vertical shear force dM/dx"})
+        coords["x_section"] = ("x_section", np.arange(r["M_all"].shape[1]),
+                               {"description": "index of the case's output section"})
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
     with atomic_path(out / f"{stem}.nc") as tmp:
         ds.to_netcdf(tmp)
     return out / f"{stem}.nc"
@@ -246,8 +380,11 @@ def read_series(r, out_dir) -> dict:
     """The series of a finished sea state from its ``vbm_<name>.nc``."""
     import xarray as xr
     with xr.open_dataset(Path(out_dir) / f"vbm_{r['name']}.nc") as ds:
-        return dict(time=ds["time"].values.copy(), M=ds["M_mid"].values.copy(),
-                    eta=ds["eta"].values.copy())
+        out = dict(time=ds["time"].values.copy(), M=ds["M_mid"].values.copy(),
+                   eta=ds["eta"].values.copy())
+        if "M" in ds:
+            out.update(M_all=ds["M"].values.copy(), V_all=ds["V"].values.copy())
+        return out
 
 
 def write_sea_states(rows, out_dir) -> Path:
@@ -257,4 +394,6 @@ def write_sea_states(rows, out_dir) -> Path:
     for r in rows:
         write_series(r, out)
     write_summary(rows, out)
+    if any("short_term" in r for r in rows):
+        write_loads_tables(rows, out)
     return out
