@@ -6,7 +6,10 @@ One module per command group, each with a ``register(subparsers)``:
 - :mod:`.runs`: ``demo``, ``run``, ``convergence``, ``reference``;
 - :mod:`.sweeps`: ``rao``, ``sea-states``, ``bench``;
 - :mod:`.lab`: ``coupling-study``, ``coupling-run``;
-- :mod:`.export`: ``export-system``, ``cosim``, ``cross-check``, ``fmu-table``.
+- :mod:`.export`: ``export-system``, ``cosim``, ``cross-check``, ``fmu-table``;
+- :mod:`.plots`: ``plots``;
+- :mod:`.loads`: ``long-term``, ``fatigue``;
+- :mod:`.interop`: ``import-database``, ``export-database``.
 
 Every command takes ``--case NAME`` (built-in) or ``--case path/to/case.toml``.
 A usage error (a bad case, value or file) prints one ``error:`` line and exits 2.
