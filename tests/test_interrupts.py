@@ -110,15 +110,21 @@ def test_run_terminated_keeps_a_partial_record(tmp_path):
     assert len(rows) == len(t) + 1 and len({len(r) for r in rows}) == 1
 
 
+def _results(out: Path, pattern: str):
+    """The result files (a kill may leave a hidden ``.<name>.<pid>.partial`` beside them:
+    never under the result's own name)."""
+    return [f for f in out.glob(pattern) if not f.name.startswith(".")]
+
+
 def _complete(out: Path):
     """Every result file in out opens and is whole."""
-    for f in out.glob("*.nc"):
+    for f in _results(out, "*.nc"):
         with xr.open_dataset(f) as ds:
             assert ds.sizes["time"] > 0
-    for f in out.glob("*.csv"):
+    for f in _results(out, "*.csv"):
         rows = list(csv.reader(f.open()))
         assert rows and len({len(r) for r in rows}) == 1, f
-    for f in out.glob("*.png"):
+    for f in _results(out, "*.png"):
         assert f.read_bytes().endswith(b"IEND\xaeB`\x82"), f
 
 
