@@ -22,6 +22,12 @@ The step is rounded to a multiple of 2**-9 s, so that libcosim's nanosecond
 clock and the other masters' doubles give the FMUs bit-identical times and
 steps: see :func:`orchestrator.export.libcosim_step`.
 
+The OSP-IS folder connects the two FMUs by port: :func:`interface_ports` gives
+one mechanical port per interface dof on each FMU (``dof_<name>``, the dof
+names the FMUs carry in their ``config.json``: heave, pitch, elastic_1 ... or
+node_1 ...; ``F[i]`` with ``v[i]``, pitch an angular port), written into each
+FMU's ``<modelName>_OspModelDescription.xml`` (:mod:`orchestrator.osp`).
+
 Here, because they need a case: :func:`exported_system`, :func:`export_system`,
 the FMI Cross-Check artefacts of a case's FMUs (:func:`cross_check`) and the
 FMUs of a case for the variables table (:func:`default_fmus`);
@@ -35,7 +41,9 @@ command-line commands are in :mod:`hydroelastic.cli.export`.
 from __future__ import annotations
 
 import copy
+import json
 import math
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +55,8 @@ from orchestrator.crosscheck import (check_cross_check, cross_check_root,  # noq
 from orchestrator.export import (OSP_FILE, STEP_QUANTUM, Exported,  # noqa: F401
                                  export_ssd_tree, libcosim_step, osp_tree, validate_ssd,
                                  write_osp, write_ssp)
+from orchestrator.osp import (PortPlan, mechanical_ports, model_description_problems,  # noqa: F401
+                              osp_problems)
 from orchestrator.system import Scheme, System
 from orchestrator.variables import (expand_signals, fmu_table, variable_problems,  # noqa: F401
                                     variable_rows)
@@ -57,6 +67,8 @@ EXPORT_SCHEME = dict(kind="jacobi", order=["hydro", "structure"], extrapolation=
 EXPORT_STRUCTURE_PARAMETERS = {"force_interpolation": 0}
 #: signals compared between masters
 COMPARED_SIGNALS = ("structure.M[*]", "hydro.F[*]")
+#: how an OSP-IS export connects the interface: by port (OSP model descriptions) or scalar
+OSP_CONNECTIONS = ("ports", "variables")
 #: the models of the FMI Cross-Check artefacts of a case
 CROSS_CHECK_MODELS = ("StructureModal", "StructureFEM", "Hydro")
 
@@ -119,14 +131,48 @@ def exported_system(case, structure: str, lambda_over_L: float = 1.0, *, dt=None
     return system, p
 
 
+def dof_names(fmu) -> list:
+    """The interface dof names an FMU of this toolkit carries (``resources/config.json``)."""
+    with zipfile.ZipFile(fmu) as zf:
+        return list(json.loads(zf.read("resources/config.json"))["dof_names"])
+
+
+def interface_ports(system: System) -> PortPlan:
+    """One mechanical port per interface dof on each FMU of an exported system.
+
+    Port ``dof_<name>`` (``dof_heave``, ``dof_pitch``, ``dof_elastic_1`` ... or
+    ``dof_node_1`` ...) with the force ``F[i]`` and the velocity ``v[i]``:
+    linear (``Force``, ``LinearVelocity``), angular for pitch (``Torque`` in
+    N.m, ``AngularVelocity`` in rad/s); Hydro's ports linked to the
+    structure's (:func:`orchestrator.osp.mechanical_ports`).
+    """
+    labels = {c.name: dof_names(c.fmu_path) for c in system.components}
+    plan = mechanical_ports(system, "F", "v", labels=labels, prefix="dof_")
+    n = len(expand_signals(system, ["hydro.F[*]"]))
+    if len(plan.links) != n:
+        raise ValueError(f"{system.name}: {len(plan.links)} ports linked for {n} interface "
+                         "dofs (every F[i] and v[i] pair should be one port)")
+    return plan
+
+
 def export_system(case, structure: str, fmt: str, out, *, lambda_over_L: float = 1.0,
-                  dt=None, t_end=None, n_steps=None, build_dir=None) -> dict:
+                  dt=None, t_end=None, n_steps=None, build_dir=None,
+                  osp_connections: str = "ports") -> dict:
     """Export the system of a case: ``fmt`` in {"ssp", "osp", "both"}.
 
-    Returns ``{"system": System, "ssp": Path, "osp": Path}`` (the formats written).
+    ``osp_connections``: "ports" (an ``<modelName>_OspModelDescription.xml``
+    per FMU and a ``VariableGroupConnection`` per interface dof, see
+    :func:`interface_ports`) or "variables" (scalar ``VariableConnection`` s
+    only, no OSP model descriptions).
+
+    Returns ``{"system": System, "ssp": Path, "osp": Path}`` (the formats
+    written) and, for "ports", ``"osp_model_descriptions"`` (paths).
     """
     if fmt not in ("ssp", "osp", "both"):
         raise ValueError(f"format = {fmt!r}; allowed 'ssp', 'osp', 'both'")
+    if osp_connections not in OSP_CONNECTIONS:
+        raise ValueError(f"osp_connections = {osp_connections!r}; allowed "
+                         + ", ".join(repr(k) for k in OSP_CONNECTIONS))
     system, _ = exported_system(case, structure, lambda_over_L, dt=dt, t_end=t_end,
                                 n_steps=n_steps, build_dir=build_dir)
     out = Path(out)
@@ -134,7 +180,11 @@ def export_system(case, structure: str, fmt: str, out, *, lambda_over_L: float =
     if fmt in ("ssp", "both"):
         written["ssp"] = write_ssp(system, out)
     if fmt in ("osp", "both"):
-        written["osp"] = write_osp(system, out / f"{system.name}_osp")
+        ports = interface_ports(system) if osp_connections == "ports" else None
+        written["osp"] = write_osp(system, out / f"{system.name}_osp", ports)
+        if ports is not None:
+            written["osp_model_descriptions"] = sorted(
+                written["osp"].parent.glob("*_OspModelDescription.xml"))
     return written
 
 

@@ -8,7 +8,10 @@
 * :func:`write_osp`: an **OSP-IS** folder (``OspSystemStructure.xml``, DNV's
   Open Simulation Platform / libcosim format, with the FMUs beside it and the
   same ``SystemStructure.ssd``, so that both libcosim loaders and
-  :func:`orchestrator.ssd.read_ssd` read the folder);
+  :func:`orchestrator.ssd.read_ssd` read the folder); given the system's
+  mechanical ports (:func:`orchestrator.osp.mechanical_ports`) it also writes
+  each FMU's ``<modelName>_OspModelDescription.xml`` and connects the ports
+  with ``VariableGroupConnection`` s instead of their scalar connections;
 * :class:`Exported`: an export opened again (a ``.ssp`` is unpacked);
 * :func:`libcosim_step`: the step that libcosim's nanosecond clock and the
   doubles of the other masters represent alike.
@@ -31,6 +34,7 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
+from .osp import PortPlan, group_connection_elements, write_model_descriptions
 from .ssd import NS, SSD_NAME, fmt_real, qname, read_ssd, ssd_tree
 from .system import System, SystemDescriptionError, split_signal
 from .variables import expand_signals, model_descriptions, unit_of
@@ -179,12 +183,16 @@ def write_ssp(system: System, out_dir, name: str | None = None) -> Path:
     return path
 
 
-def osp_tree(system: System, osp_dir: Path) -> ET.ElementTree:
+def osp_tree(system: System, osp_dir: Path, ports: PortPlan | None = None) -> ET.ElementTree:
     """The OSP-IS ``OspSystemStructure.xml`` (libcosim) of ``system``.
 
     Simulators with their source (relative to ``osp_dir``) and the parameter
     values as ``InitialValues``; ``VariableConnection`` s output first,
-    input second; fixed-step algorithm with ``BaseStepSize``.
+    input second; fixed-step algorithm with ``BaseStepSize``.  With ``ports``
+    (a :class:`~orchestrator.osp.PortPlan`) a ``VariableGroupConnection`` per
+    port link replaces the scalar connections the link covers (libcosim
+    expands it into the same scalar connections and refuses an input
+    connected twice); the other connections stay scalar.
     """
     system.validate()
     # plain tags and an explicit default namespace: libcosim's parser wants the
@@ -212,24 +220,37 @@ def osp_tree(system: System, osp_dir: Path) -> ET.ElementTree:
                 else:
                     ET.SubElement(iv, q("String"), value=value)
     conns = ET.SubElement(root, q("Connections"))
+    covered = ports.covered if ports is not None else set()
     for conn in system.connections:
+        if (conn.from_component, conn.from_variable, conn.to_component,
+                conn.to_variable) in covered:
+            continue
         vc = ET.SubElement(conns, q("VariableConnection"))
         ET.SubElement(vc, q("Variable"), simulator=conn.from_component, name=conn.from_variable)
         ET.SubElement(vc, q("Variable"), simulator=conn.to_component, name=conn.to_variable)
+    if ports is not None:
+        conns.extend(group_connection_elements(ports))
     ET.indent(root)
     return ET.ElementTree(root)
 
 
-def write_osp(system: System, out_dir) -> Path:
+def write_osp(system: System, out_dir, ports: PortPlan | None = None) -> Path:
     """Write ``<out_dir>/OspSystemStructure.xml`` with the FMUs beside it.
 
     The folder also gets the ``SystemStructure.ssd`` of the same system (FMU
-    sources in the same folder), so libcosim's SSP loader and
-    :func:`orchestrator.ssd.read_ssd` read it as well.  Returns the XML path.
+    sources in the same folder, scalar connections: SSP has no variable
+    groups), so libcosim's SSP loader and :func:`orchestrator.ssd.read_ssd`
+    read it as well.  With ``ports`` (:func:`orchestrator.osp.mechanical_ports`
+    of ``system``) each FMU with ports gets its
+    ``<modelName>_OspModelDescription.xml`` beside it, where libcosim looks
+    for it, and the ports are connected by group (:func:`osp_tree`).
+    Returns the XML path.
     """
     out_dir = Path(out_dir)
     staged = _copy_fmus(system, out_dir)
-    path = _write_tree(osp_tree(staged, out_dir), out_dir / OSP_FILE)
+    if ports is not None:
+        write_model_descriptions(staged, ports)
+    path = _write_tree(osp_tree(staged, out_dir, ports), out_dir / OSP_FILE)
     ssd = _write_tree(export_ssd_tree(staged, out_dir), out_dir / SSD_NAME)
     validate_ssd(ssd)
     LOG.info("wrote %s and %s", path, ssd)

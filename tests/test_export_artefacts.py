@@ -67,6 +67,16 @@ def test_export_system_and_cosim_commands(build_dir, tmp_path, capsys):
                  "--build-dir", str(build_dir)]) == 0
     (ssp,) = out.glob("*.ssp")
     (osp,) = out.glob("*_osp/OspSystemStructure.xml")
+    assert sorted(p.name for p in osp.parent.glob("*_OspModelDescription.xml")) == [
+        "Hydro_OspModelDescription.xml", "StructureModal_OspModelDescription.xml"]
+    assert X.osp_problems(osp) == []
+    scalar = tmp_path / "exp_scalar"
+    assert main(["export-system", "--case", "paper_barge", "--structure", "modal",
+                 "--format", "osp", "--osp-connections", "variables", "--out", str(scalar),
+                 "--t-end", "10", "--build-dir", str(build_dir)]) == 0
+    (osp_s,) = scalar.glob("*_osp/OspSystemStructure.xml")
+    assert not list(osp_s.parent.glob("*_OspModelDescription.xml"))
+    assert "VariableGroupConnection" not in osp_s.read_text()
     assert main(["cosim", "--system", str(ssp), "--compare", "--out",
                  str(tmp_path / "cosim.csv")]) == 0
     assert main(["cosim", "--system", str(osp.parent), "--steps", "5"]) == 0

@@ -5,7 +5,9 @@ The exported system is the one the orchestrator runs (``hydroelastic.studies.run
 with ``force_interpolation = 0`` and the Jacobi/hold scheme; its step is a
 multiple of 2**-9 s so that libcosim's nanosecond clock and the doubles of
 the other masters give the FMUs the same (t_n, h) (see
-``hydroelastic.export.libcosim_step``).
+``hydroelastic.export.libcosim_step``).  The OSP-IS folder connects the interface by
+port: an ``<modelName>_OspModelDescription.xml`` per FMU (a mechanical port per dof) and a
+``VariableGroupConnection`` per dof in ``OspSystemStructure.xml``.
 """
 import numpy as np
 import pytest
@@ -86,10 +88,17 @@ def test_libcosim_step_is_exact_on_the_nanosecond_clock():
 
 @pytest.mark.parametrize("kind", ["modal", "fem"])
 def test_libcosim_equals_orchestrator_jacobi(exports, jacobi, kind):
+    """libcosim runs the OspSystemStructure.xml (the interface connected by port, see the
+    OSP-IS tests below) and the .ssp bit-identically to the Jacobi run."""
     w = exports[kind]
     ref = jacobi[kind]
-    _assert_same(X.compare(X.run_libcosim(w["osp"].parent, loader="osp"), ref),
-                 f"{kind}: libcosim OspSystemStructure.xml")
+    r = X.run_libcosim(w["osp"].parent, loader="osp")
+    diff = max(float(np.max(np.abs(r[k] - ref[k]))) for k in ref if k != "time")
+    print(f"\n{kind}: port-connected libcosim vs Jacobi: max |difference| = {diff:.3e} "
+          f"over {len(r['time'])} steps, {len(ref) - 1} signals")
+    assert "VariableGroupConnection" in w["osp"].read_text()
+    assert np.max(np.abs(r["structure.M[6]"])) > 0      # the coupling is real
+    _assert_same(X.compare(r, ref), f"{kind}: libcosim OspSystemStructure.xml (ports)")
     _assert_same(X.compare(X.run_libcosim(w["ssp"], loader="ssp"), ref),
                  f"{kind}: libcosim .ssp")
 
@@ -167,3 +176,144 @@ def test_two_hydro_fmus_of_different_cases_in_one_execution(build_dir, tmp_path)
     # and they are different ships
     assert np.max(np.abs(alone_a["a.F[1]"] - alone_b["b.F[1]"])) > 0.1 * np.max(
         np.abs(alone_a["a.F[1]"]))
+
+
+# --------------------------------------------------------------------------
+# OSP-IS: an OspModelDescription per FMU, the interface connected by port
+# --------------------------------------------------------------------------
+OSP_MD = "{https://open-simulation-platform.com/OspModelDescription/1.0.0}"
+
+
+def _ports(path):
+    """{port name: (port tag, [(group tag, variable ref, unit)])} of an OSP model description."""
+    from lxml import etree
+    root = etree.parse(str(path)).getroot()
+    assert root.tag == f"{OSP_MD}OspModelDescription" and root.get("version") == "1.0"
+    out = {}
+    for p in root.find(f"{OSP_MD}VariableGroups"):
+        out[p.get("name")] = (p.tag[len(OSP_MD):], [
+            (g.tag[len(OSP_MD):], v.get("ref"), v.get("unit"))
+            for g in p for v in g.findall(f"{OSP_MD}Variable")])
+    units = {u.get("name"): {k: int(u.find(f"{OSP_MD}BaseUnit").get(k))
+                             for k in ("kg", "m", "s", "rad")}
+             for u in root.iter(f"{OSP_MD}Unit")}
+    return out, units
+
+
+@pytest.mark.parametrize("kind", ["modal", "fem"])
+def test_osp_model_descriptions_name_the_fmus_variables(exports, kind):
+    """Each FMU has its <modelName>_OspModelDescription.xml beside it: a port per interface
+    dof named after the FMU's dof names, F[i] with v[i], Hydro's force an output and the
+    structure's an input (velocities the other way), the units the modelDescription's."""
+    from fmpy import read_model_description
+    osp = exports[kind]["osp"].parent
+    expected_names = {"modal": ["heave", "pitch"] + [f"elastic_{k}" for k in range(1, 7)]}
+    mds = {}
+    for comp in ("hydro", "structure"):
+        fmu = next(c.fmu_path for c in read_ssd(osp).components if c.name == comp)
+        md = read_model_description(str(fmu))
+        path = osp / f"{md.modelName}_OspModelDescription.xml"
+        assert path.is_file()
+        assert X.model_description_problems(path, fmu) == []
+        names = X.dof_names(fmu)
+        if kind in expected_names:
+            assert names == expected_names[kind]
+        else:
+            assert names == [f"node_{k}" for k in range(1, len(names) + 1)]
+        ports, units = _ports(path)
+        assert list(ports) == [f"dof_{n}" for n in names if n != "pitch"] + (
+            ["dof_pitch"] if "pitch" in names else [])        # linear ports first
+        variables = {v.name: v for v in md.modelVariables}
+        udefs = {u.name: u.baseUnit for u in md.unitDefinitions}
+        for i, n in enumerate(names, start=1):
+            tag, groups = ports[f"dof_{n}"]
+            angular = n == "pitch"
+            assert tag == ("AngularMechanicalPort" if angular else "LinearMechanicalPort")
+            assert [g[:2] for g in groups] == [
+                ("Torque" if angular else "Force", f"F[{i}]"),
+                ("AngularVelocity" if angular else "LinearVelocity", f"v[{i}]")]
+            (_, f, f_unit), (_, v, v_unit) = groups
+            force_out = comp == "hydro"
+            assert variables[f].causality == ("output" if force_out else "input")
+            assert variables[v].causality == ("input" if force_out else "output")
+            assert (f_unit, v_unit) == (variables[f].unit, variables[v].unit)
+            assert (f_unit, v_unit) == (("N.m", "rad/s") if angular else ("N", "m/s"))
+        for u, base in units.items():
+            assert base == {k: getattr(udefs[u], k) for k in base}, u
+        mds[comp] = md
+    # the system structure connects the ports, and nothing else
+    from lxml import etree
+    root = etree.parse(str(exports[kind]["osp"])).getroot()
+    ns = "{http://opensimulationplatform.com/MSMI/OSPSystemStructure}"
+    assert root.findall(f"{ns}Connections/{ns}VariableConnection") == []
+    vgcs = [[(e.get("simulator"), e.get("name")) for e in c]
+            for c in root.iterfind(f"{ns}Connections/{ns}VariableGroupConnection")]
+    assert vgcs == [[("hydro", f"dof_{n}"), ("structure", f"dof_{n}")]
+                    for n in X.dof_names(next(c.fmu_path for c in read_ssd(osp).components))]
+    assert X.osp_problems(exports[kind]["osp"]) == []
+
+
+@pytest.mark.parametrize("kind", ["modal", "fem"])
+def test_scalar_osp_export_equals_orchestrator_jacobi(exports, jacobi, kind, tmp_path):
+    """``write_osp`` without ports (what ``osp_connections = "variables"`` writes: scalar
+    VariableConnections, no OSP model descriptions) still runs bit-identically."""
+    s = exports[kind]["system"]
+    osp = X.write_osp(s, tmp_path / "osp")
+    assert not list(osp.parent.glob("*_OspModelDescription.xml"))
+    assert "VariableGroupConnection" not in osp.read_text()
+    assert X.osp_problems(osp) == []
+    r = X.run_libcosim(osp.parent, loader="osp")
+    ref = jacobi[kind]
+    print(f"\n{kind}: max |libcosim - Jacobi| = "
+          f"{max(np.max(np.abs(r[k] - ref[k])) for k in ref if k != 'time'):.3e}")
+    _assert_same(X.compare(r, ref), f"{kind}: libcosim OspSystemStructure.xml, scalar")
+
+
+def _libcosim_refuses(osp):
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    log_output_level(CosimLogLevel.ERROR)
+    with pytest.raises(AssertionError) as e:          # libcosimpy 0.0.6's way to fail
+        CosimExecution.from_osp_config_file(str(osp))
+    return str(e.value)
+
+
+def test_osp_check_fails_on_a_wrong_model_description(exports, tmp_path):
+    """The checks can fail: a port naming a variable the FMU lacks, a unit that is not the
+    FMU's, swapped causalities; and a port connected on top of its scalar connections
+    (libcosim refuses the first and the last as well)."""
+    import shutil
+    src = exports["modal"]["osp"].parent
+    osp = tmp_path / "bad"
+    shutil.copytree(src, osp)
+    hydro_md = osp / "Hydro_OspModelDescription.xml"
+    hydro_fmu = next(c.fmu_path for c in read_ssd(osp).components if c.name == "hydro")
+    good = hydro_md.read_text()
+    hydro_md.write_text(good.replace('ref="F[1]"', 'ref="F[99]"'))
+    probs = X.model_description_problems(hydro_md, hydro_fmu)
+    assert len(probs) == 1 and "'F[99]'" in probs[0] and "does not have" in probs[0], probs
+    assert any("F[99]" in p for p in X.osp_problems(osp / "OspSystemStructure.xml"))
+    assert "No such variable: hydro:F[99]" in _libcosim_refuses(osp / "OspSystemStructure.xml")
+
+    hydro_md.write_text(good.replace('<Variable ref="F[3]" unit="N"',
+                                     '<Variable ref="F[3]" unit="kN"'))
+    probs = X.model_description_problems(hydro_md, hydro_fmu)
+    assert probs and "unit 'kN'" in probs[0], probs
+
+    swapped = good.replace('ref="F[3]"', 'ref="@"').replace('ref="v[3]"', 'ref="F[3]"') \
+        .replace('ref="@"', 'ref="v[3]"')
+    hydro_md.write_text(swapped)
+    probs = X.model_description_problems(hydro_md, hydro_fmu)
+    assert any("not a Force" in p for p in probs) and any("not a LinearVelocity" in p
+                                                          for p in probs), probs
+
+    # scalar connections and the port connections together: each input twice
+    hydro_md.write_text(good)
+    s = read_ssd(osp)
+    tree = X.osp_tree(s, osp)
+    conns = tree.getroot().find("Connections")
+    conns.extend(X.osp_tree(s, osp, X.interface_ports(s)).getroot().find("Connections"))
+    tree.write(osp / "OspSystemStructure.xml", encoding="UTF-8", xml_declaration=True)
+    probs = X.osp_problems(osp / "OspSystemStructure.xml")
+    assert any("input structure.F[1] is already connected" in p for p in probs), probs
+    assert "already connected" in _libcosim_refuses(osp / "OspSystemStructure.xml")

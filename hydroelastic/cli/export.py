@@ -1,7 +1,9 @@
 """The commands ``export-system``, ``cosim``, ``cross-check`` and ``fmu-table``.
 
 ``export-system`` writes a case's coupled system as an SSP package and/or an
-OSP-IS folder (:func:`hydroelastic.export.export_system`); ``cosim`` runs an
+OSP-IS folder (:func:`hydroelastic.export.export_system`; the OSP-IS folder
+connects the interface by port, with an OSP model description per FMU, unless
+``--osp-connections variables``); ``cosim`` runs an
 exported system in libcosim and optionally compares it with the
 orchestrator's Jacobi/hold run and fmpy's SSP runner
 (:mod:`orchestrator.cosim`); ``cross-check`` writes the FMI Cross-Check
@@ -18,7 +20,8 @@ from orchestrator.export import OSP_FILE, Exported
 from orchestrator.files import write_text
 from orchestrator.variables import fmu_table, variable_problems
 
-from ..export import COMPARED_SIGNALS, cross_check, default_fmus, export_system
+from ..export import (COMPARED_SIGNALS, OSP_CONNECTIONS, cross_check, default_fmus,
+                      export_system)
 from .common import add_case, positive_float, positive_int
 
 
@@ -32,13 +35,15 @@ def cmd_export_system(args) -> int:
     """Write the SSP package and/or the OSP-IS folder of a case's coupled system."""
     w = export_system(args.case, args.structure, args.format, args.out,
                       lambda_over_L=args.lambda_over_L, dt=args.dt, t_end=args.t_end,
-                      build_dir=args.build_dir)
+                      build_dir=args.build_dir, osp_connections=args.osp_connections)
     s = w["system"]
     print(f"{s.name}: {s.n_steps} steps of {s.step_size!r} s, Jacobi/hold, structure "
           f"force_interpolation = 0")
     for k in ("ssp", "osp"):
         if k in w:
             print(f"wrote {w[k]}")
+    for p in w.get("osp_model_descriptions", []):
+        print(f"wrote {p}")
     return 0
 
 
@@ -133,6 +138,10 @@ def register(subparsers) -> None:
                    help="step (s), default T/50; rounded to a multiple of 2**-9 s")
     s.add_argument("--t-end", type=positive_float, default=None, help="run length (s), default 40 T")
     s.add_argument("--build-dir", default=None, help="FMU build folder (default: the user cache folder)")
+    s.add_argument("--osp-connections", choices=list(OSP_CONNECTIONS), default="ports",
+                   help="OSP-IS folder: connect each interface dof by port (an "
+                        "<modelName>_OspModelDescription.xml per FMU, VariableGroupConnection; "
+                        "default) or by scalar VariableConnections")
     s.set_defaults(func=cmd_export_system)
 
     s = subparsers.add_parser("cosim", help="run an exported system in libcosim (DNV OSP)")
