@@ -1,38 +1,40 @@
-"""Performance benchmark: monolithic solver vs FMU co-simulation, radiation models, RAO sweep.
+"""Performance benchmark: a plain monolithic script, the cores stepped directly, the FMU
+co-simulation; where the co-simulation's time goes; RAO sweep and a 3-hour sea state.
 
     python benchmarks/run.py [--quick] [--no-sweep] [--out benchmarks/results.json]
     hydroelastic bench [-- --quick ...]
 
-For each configuration (structure modal | fem, radiation convolution | state space,
-memory time 60 s | 200 s; paper_barge, regular head wave lambda/L = 1, dt = T/50),
-in a subprocess of its own (``--one``):
+For each structure (modal | fem) and radiation model (convolution | state space),
+paper_barge, regular head wave lambda/L = 1, dt = 0.05 s, the shipped database
+(120 s memory), the default scheme (Gauss-Seidel hydro then structure, linear
+extrapolation), in a subprocess of its own (``--one``, OpenBLAS one thread):
 
-* **monolithic**: the physics cores stepped directly, no FMI
-  (``structure_from_case`` + ``HydroModel``), in the co-simulation default's
-  order: Gauss-Seidel hydro then structure, the hydro gets the step mean of the
-  linearly extrapolated structure velocity (u_n + (u_n - u_n-1)/2, hold at the
-  first step), the structure the new hydro force at the step end with the load
-  ramped from the previous one (``force_interpolation = 1``).  Timers around
-  the hydro and structure calls give their cost per step; the rest is the
-  loop's own (extrapolation) cost.
-* **co-simulation**: the same model through the FMUs and the fmpy master
-  (``orchestrator.master.run``); the stepping phase is timed from the master's
-  progress callback (first to last call), so instantiation and initialisation
-  are left out; FMI + master overhead per step = co-simulation step - hydro -
-  structure (the same cores run inside the FMUs).  A cProfile pass splits that
-  overhead into the slave side of the exchange (pythonfmu / fmu_support
-  get/set and doStep wrapper), fmpy's ctypes calls and the master's Python
-  (fractions of the profiled run applied to the unprofiled step time).
-* the midship VBM of both, whose largest difference shows the monolithic
-  solver is the same model (round-off);
+* **plain script** (:mod:`benchmarks.plain` for the modal model, :mod:`benchmarks.plain_fe`
+  for the FE model, convolution): the model as an engineer writes it without FMI,
+  sharing no code with the FMU runtime; its midship VBM is checked against the
+  co-simulation's (max |dM| / max |M|, to be below 1e-3).  It is the yardstick of
+  both rows (convolution, state space) of its structure.
+* **same cores** (``monolithic``): the FMUs' physics cores stepped directly in the
+  co-simulation default's order (its VBM equals the co-simulation's to round-off);
+  timers around the hydro and structure calls give the cores' cost per step.
+* **co-simulation**: the FMUs through the master (``orchestrator.master.run``),
+  defaults, and with the fastest options (``record_every = 10``: the outputs that
+  only feed the recorder are read on the recorded steps only); the stepping phase is
+  timed from the master's progress callback (first to last call).  FMI exchange +
+  master per step = co-simulation step - hydro core - structure core.
+* the four runs are repeated in turn (3 rounds; ``--quick``: 1) and the medians
+  reported, the ratios and the FMI + master cost round by round (a shared machine
+  drifts).
+* **per call** (``--one`` with an instrumented master): the master's set / doStep /
+  get of each FMU and, inside the FMUs, the adapters' Python (pythonfmu's methods,
+  ``fmu_support`` and the FMU classes' ``_publish``) and the cores, in us per step:
+  where each microsecond of the exchange goes (``per_call``).
 * peak memory: ``ru_maxrss`` of the subprocess.
 
-Then peak memory of a default ``wave_run`` per structure (one subprocess each) and
-the wall and CPU time of the 28-point RAO sweep of both structures:
-``hydroelastic.studies.runs.rao_sweep`` (the ``hydroelastic rao`` path until this
-benchmark) and ``hydroelastic.studies.sweeps.rao_sweep`` with convolution and with state
-space.  The machine (CPU model, cores, load average before/after) goes in the JSON:
-on a shared machine the wall times are upper bounds.
+Then the wall and CPU time of the 28-point RAO sweep of both structures (convolution
+and state space, 2 processes) and of one 3-hour JONSWAP sea state (modal, default
+dt).  The machine (CPU model, cores, load average before/after) goes in the JSON: on
+a shared machine the wall times are upper bounds.
 """
 from __future__ import annotations
 
@@ -76,45 +78,12 @@ def _maxrss_mb() -> float:
 
 
 # --------------------------------------------------------------------------
-# databases and FMUs with a given IRF length
-# --------------------------------------------------------------------------
-def database_with_memory(case, basis: str, memory: float):
-    """The shipped database with its IRF recomputed over [0, memory] (same dt) and
-    its state-space realisation (cached)."""
-    from hydroelastic.hydrodynamics.database import load_database
-    from hydroelastic.hydrodynamics.irf import add_irf
-    from hydroelastic.hydrodynamics.state_space import ensure_state_space
-    ds = load_database(case, basis, build=False).copy(deep=True)
-    if abs(float(ds["time"].values[-1]) - memory) > 1e-9:
-        for v in ("ss_A", "ss_B", "ss_C"):
-            if v in ds:
-                del ds[v]
-        ds = ds.drop_vars(["irf", "time"])
-        n = int(ds.attrs.get("irf_tail_exponent", -1))
-        add_irf(ds, float(ds.attrs["irf_dt"]), memory, tail=str(ds.attrs.get("irf_tail", "power")),
-                tail_exponent=n if n > 0 else None)
-    ensure_state_space(ds)
-    return ds
-
-
-def fmus_with_memory(case, structure: str, memory: float):
-    from hydroelastic.studies.prepare import PreparedCase
-    from hydroelastic.build import build_structure_fmu
-    from hydroelastic.build import build_hydro_fmu
-    from hydroelastic.case import resolve
-    from hydroelastic.case import basis_of
-    case = resolve(case)
-    basis = basis_of(structure)
-    ds = database_with_memory(case, basis, memory)
-    out = HERE / "build" / f"mem{int(memory)}"
-    return PreparedCase(case=case, structure=structure, basis=basis, database=ds,
-                        structure_fmu=build_structure_fmu(case, structure, out, basis, ds),
-                        hydro_fmu=build_hydro_fmu(case, basis, out, ds), build_dir=out)
-
-
-# --------------------------------------------------------------------------
 # one configuration
 # --------------------------------------------------------------------------
+DT = 0.05
+MEMORY = 120.0          # the shipped databases' IRF length (and the cases' memory_time)
+
+
 def monolithic(case, structure, ds, omega, h, n_steps, radiation, memory_time):
     """Cores stepped in the co-simulation default's order; returns timings and M_mid."""
     from fmus.hydro.radiation import HydroModel
@@ -176,9 +145,10 @@ class _Clock:
         return (self.last - self.first) / steps
 
 
-def cosimulation(p, structure, omega, h, n_steps, radiation, memory_time, profile=False):
+def cosimulation(p, structure, omega, h, n_steps, radiation, memory_time, record_every=1,
+                 master_class=None):
     from hydroelastic.coupling import coupled_system
-    from orchestrator.master import run as run_master
+    from orchestrator.master import _Master
     case = p.case
     T = 2 * math.pi / omega
     hp = dict(wave_frequency=omega, wave_amplitude=case.wave_amplitude, ramp_time=3 * T,
@@ -186,90 +156,140 @@ def cosimulation(p, structure, omega, h, n_steps, radiation, memory_time, profil
               memory_time=float(memory_time))
     system = coupled_system(p.structure_fmu, p.hydro_fmu, step_size=h,
                             stop_time=n_steps * h, hydro_parameters=hp,
-                            name=f"{case.name}_{structure}")
+                            record_every=record_every, name=f"{case.name}_{structure}")
     clock = _Clock(n_steps)
-    prof = None
-    if profile:
-        import cProfile
-        prof = cProfile.Profile()
-        prof.enable()
     t0 = time.perf_counter()
-    ds = run_master(system, progress=clock)
+    master = (master_class or _Master)(system, progress=clock)
+    ds = master.run()
     wall = time.perf_counter() - t0
-    if prof is not None:
-        prof.disable()
     step = clock.step_seconds()
-    xs = list(case.x_sections)
     j = case.midship_section
-    return dict(seconds_total=wall, step_ms=1e3 * step, steps_per_s=1.0 / step), \
-        ds[f"structure.M[{j + 1}]"].values, prof
+    return dict(seconds_total=wall, step_ms=1e3 * step, steps_per_s=1.0 / step,
+                record_every=record_every), ds[f"structure.M[{j + 1}]"].values, master
 
 
-def profile_split(prof) -> dict:
-    """Fractions of the profiled stepping time: hydro core, structure core, slave-side
-    exchange (adapter), fmpy/ctypes, master."""
-    import pstats
-    st = pstats.Stats(prof)
-    cum = {}
-    for (fname, line, func), (cc, nc, tt, ct, callers) in st.stats.items():
-        cum.setdefault((Path(fname).name, func, "/fmpy/" in fname, "/pythonfmu/" in fname), 0.0)
-        cum[(Path(fname).name, func, "/fmpy/" in fname, "/pythonfmu/" in fname)] += ct
+def per_call(p, structure, omega, h, n_steps, radiation, memory_time) -> dict:
+    """us per step of each call of the master and, inside the FMUs, of the adapters'
+    methods and the cores (wall, inclusive; a timer costs ~0.1 us)."""
+    import collections
+    import gc
+    from orchestrator.master import _Master
+    acc = collections.defaultdict(float)
+    pc = time.perf_counter
 
-    def get(name, func, fmpy=False, pfmu=False):
-        return sum(v for (n, f, fm, pf), v in cum.items()
-                   if n == name and f == func and (not fmpy or fm) and (not pfmu or pf))
+    def wrap(obj, name, tag):
+        f = getattr(obj, name)
 
-    simulate = get("master.py", "_simulate")
-    calls = get("fmi1.py", "_call", fmpy=True)
-    do_step = get("fmu_support.py", "do_step")
-    hydro_core = _hydro_model_step(st)
-    struct_core = get("models.py", "step") + get("models.py", "outputs")
-    get_set = (get("fmu_support.py", "get_real") + get("fmu_support.py", "set_real"))
-    adapter = do_step - hydro_core - struct_core + get_set
-    fmpy_only = calls - do_step - get_set
-    master = simulate - calls
-    tot = max(simulate, 1e-12)
-    return dict(hydro=hydro_core / tot, structure=struct_core / tot, fmu_adapter=adapter / tot,
-                fmpy_ctypes=fmpy_only / tot, master=master / tot, profiled_seconds=simulate)
+        def timed(*a, **k):
+            b = pc()
+            r = f(*a, **k)
+            acc[tag] += pc() - b
+            return r
+        setattr(obj, name, timed)
+
+    class Timed(_Master):
+        def _set_inputs(self, u, source):
+            a = pc()
+            super()._set_inputs(u, source)
+            acc[f"master {u.name} fmi2SetReal"] += pc() - a
+
+        def _read(self, u, check=True):
+            a = pc()
+            super()._read(u, check)
+            acc[f"master {u.name} fmi2GetReal"] += pc() - a
+
+        def _do_step(self, u, t, flag):
+            a = pc()
+            super()._do_step(u, t, flag)
+            acc[f"master {u.name} fmi2DoStep"] += pc() - a
+
+        def _step_explicit(self, n, t):
+            a = pc()
+            r = super()._step_explicit(n, t)
+            acc["master step (all)"] += pc() - a
+            return r
+
+        def _initialize(self):
+            super()._initialize()
+            for o in gc.get_objects():
+                if hasattr(type(o), "_make_plan") and hasattr(o, "do_step"):
+                    name = "hydro" if hasattr(o, "model") else "structure"
+                    for m in ("do_step", "get_real", "set_real", "_publish"):
+                        wrap(o, m, f"fmu {name} {m}")
+                    core = getattr(o, "core", None) or getattr(o, "model", None)
+                    wrap(core, "step", f"core {name} step")
+                    if name == "structure":
+                        wrap(core, "outputs", f"core {name} outputs")
+    cosimulation(p, structure, omega, h, n_steps, radiation, memory_time, master_class=Timed)
+    out = {k: 1e6 * v / n_steps for k, v in sorted(acc.items())}
+    calls = sum(v for k, v in out.items() if k.startswith("master ") and "fmi2" in k)
+    out["master own (step - its FMI calls)"] = out["master step (all)"] - calls
+    for name in ("hydro", "structure"):
+        for call, inner in (("fmi2GetReal", "get_real"), ("fmi2SetReal", "set_real"),
+                            ("fmi2DoStep", "do_step")):
+            k = f"master {name} {call}"
+            if k in out and f"fmu {name} {inner}" in out:
+                out[f"pythonfmu C++ + ctypes {name} {call}"] = out[k] - out[f"fmu {name} {inner}"]
+        core = out.get(f"core {name} step", 0.0) + out.get(f"core {name} outputs", 0.0)
+        out[f"fmu {name} do_step - core"] = out.get(f"fmu {name} do_step", 0.0) - core
+    return out
 
 
-def _hydro_model_step(st) -> float:
-    """Cumulative time of HydroModel.step (not RadiationMemory.step, which it calls)."""
-    best = 0.0
-    for (fname, line, func), (cc, nc, tt, ct, callers) in st.stats.items():
-        if Path(fname).name == "radiation.py" and func == "step":
-            best = max(best, ct)         # the outer one (HydroModel.step) has the larger time
-    return best
+def _median(rows, key):
+    return float(np.median([r[key] for r in rows]))
 
 
 def run_one(cfg: dict) -> dict:
+    """One configuration: plain script, cores, co-simulation (defaults and fastest) run in
+    turn ``reps`` times (medians: the machine may be shared), then the per-call pass."""
     from hydroelastic.case import resolve
+    from hydroelastic.studies.prepare import prepare
     case = resolve(CASE)
-    structure, radiation, memory = cfg["structure"], cfg["radiation"], float(cfg["memory"])
-    n_steps = int(cfg["steps"])
-    p = fmus_with_memory(case, structure, memory)
+    structure, radiation = cfg["structure"], cfg["radiation"]
+    n_steps, reps = int(cfg["steps"]), int(cfg.get("reps", 3))
+    p = prepare(case, structure)
     omega = case.wave_frequency(LOL)
-    h = 2 * math.pi / omega / 50
-    mono, M_mono = monolithic(case, structure, p.database, omega, h, n_steps, radiation,
-                              memory)
-    co, M_co, _ = cosimulation(p, structure, omega, h, n_steps, radiation, memory)
-    _, _, prof = cosimulation(p, structure, omega, h, n_steps, radiation, memory, profile=True)
-    split = profile_split(prof)
-    hydro, struct = mono["hydro_ms"], mono["structure_ms"]
-    overhead = co["step_ms"] - hydro - struct
-    prof_over = split["fmu_adapter"] + split["fmpy_ctypes"] + split["master"]
-    scale = co["step_ms"] / max(split["hydro"] + split["structure"] + prof_over, 1e-12)
+    h = DT
+    if structure == "modal":
+        from benchmarks.plain import run_plain as plain_fn
+    else:
+        from benchmarks.plain_fe import run_plain_fe as plain_fn
+    monos, cos, fasts, plains = [], [], [], []
+    for _ in range(reps):
+        sec, M_plain = plain_fn(n_steps, dt=h, memory=MEMORY, lol=LOL)
+        plains.append(dict(seconds=sec, steps_per_s=n_steps / sec))
+        mono, M_mono = monolithic(case, structure, p.database, omega, h, n_steps, radiation,
+                                  MEMORY)
+        monos.append(mono)
+        co, M_co, _ = cosimulation(p, structure, omega, h, n_steps, radiation, MEMORY)
+        cos.append(co)
+        fast, _, _ = cosimulation(p, structure, omega, h, n_steps, radiation, MEMORY,
+                                  record_every=10)
+        fasts.append(fast)
+    calls = per_call(p, structure, omega, h, min(n_steps, 2000), radiation, MEMORY)
+    plain = dict(steps_per_s=_median(plains, "steps_per_s"),
+                 vbm_max_rel_diff_vs_cosim=float(np.max(np.abs(M_plain - M_co))
+                                                 / np.max(np.abs(M_co))))
+    mono = {k: _median(monos, k) for k in monos[0]}
+    co = dict(cos[0], step_ms=_median(cos, "step_ms"), steps_per_s=_median(cos, "steps_per_s"))
+    fast = dict(fasts[0], step_ms=_median(fasts, "step_ms"),
+                steps_per_s=_median(fasts, "steps_per_s"))
+    # FMI + master per step, pair by pair (the cores and the co-simulation of one round)
+    over = [c["step_ms"] - m["hydro_ms"] - m["structure_ms"] for c, m in zip(cos, monos)]
+    over_f = [c["step_ms"] - m["hydro_ms"] - m["structure_ms"] for c, m in zip(fasts, monos)]
+    ratio = [c["steps_per_s"] / q["steps_per_s"] for c, q in zip(cos, plains)]
+    ratio_f = [c["steps_per_s"] / q["steps_per_s"] for c, q in zip(fasts, plains)]
     diff = float(np.max(np.abs(M_co - M_mono)) / np.max(np.abs(M_co)))
-    order = None
-    if radiation == "state_space":
-        order = int(p.database.attrs.get("ss_order", -1))
-    return dict(cfg, dt=h, monolithic=mono, cosim=co,
+    order = int(p.database.attrs.get("ss_order", -1)) if radiation == "state_space" else None
+    return dict(cfg, dt=h, memory=MEMORY, reps=reps, monolithic=mono, cosim=co,
+                cosim_fastest=fast, plain=plain,
                 ratio_cosim_over_monolithic=co["steps_per_s"] / mono["steps_per_s"],
-                split_ms=dict(hydro=hydro, structure=struct, fmi_and_master=overhead,
-                              profile_fmu_adapter=split["fmu_adapter"] * scale,
-                              profile_fmpy_ctypes=split["fmpy_ctypes"] * scale,
-                              profile_master=split["master"] * scale),
-                profile_fractions=split, vbm_max_rel_diff_cosim_vs_monolithic=diff,
+                ratio_cosim_over_plain=float(np.median(ratio)),
+                ratio_fastest_over_plain=float(np.median(ratio_f)),
+                split_ms=dict(hydro=mono["hydro_ms"], structure=mono["structure_ms"],
+                              fmi_and_master=float(np.median(over)),
+                              fmi_and_master_fastest=float(np.median(over_f))),
+                per_call_us=calls, vbm_max_rel_diff_cosim_vs_monolithic=diff,
                 state_space_order=order, peak_rss_mb=_maxrss_mb())
 
 
@@ -279,6 +299,24 @@ def run_default_memory(structure: str) -> dict:
     r = wave_run(CASE, structure, LOL)
     return dict(structure=structure, seconds=time.perf_counter() - t0, peak_rss_mb=_maxrss_mb(),
                 settled=r.settled)
+
+
+def sea_state_timing(duration: float = 10800.0) -> dict:
+    """One 3-hour JONSWAP sea state (Hs 5 m, Tp 10 s, head seas), modal, default dt."""
+    import tempfile
+    from hydroelastic.studies.sea_states import sea_states
+    with tempfile.TemporaryDirectory() as tmp:
+        scatter = Path(tmp) / "scatter.csv"
+        scatter.write_text(f"name,Hs,Tp,heading_deg,duration_s\nbench,5.0,10.0,180.0,"
+                           f"{duration}\n")
+        c0 = os.times()
+        t0 = time.perf_counter()
+        rows = sea_states(CASE, scatter, structure="modal", processes=1, analysis=False)
+    wall = time.perf_counter() - t0
+    c1 = os.times()
+    return dict(wall_s=wall, cpu_s=(c1.user - c0.user) + (c1.system - c0.system),
+                n_steps=rows[0]["n_steps"], dt=rows[0]["dt"], std_M=rows[0]["std_M"],
+                peak_rss_mb=_maxrss_mb())
 
 
 def _subprocess(args: list[str]) -> dict:
@@ -318,30 +356,59 @@ def rao_sweep_timing(which: str, n_points: int = 28) -> dict:
 # --------------------------------------------------------------------------
 # report
 # --------------------------------------------------------------------------
+def _f(x, fmt):
+    return "-" if x is None else format(x, fmt)
+
+
 def table(res: dict) -> str:
-    lines = [f"machine: {res['machine']['cpu']}, {res['machine']['cores']} cores, load average "
-             f"{res['machine']['loadavg'][0]:.1f} (start) / {res['loadavg_end'][0]:.1f} (end)",
+    m = res["machine"]
+    lines = [f"machine: {m['cpu']}, {m['cores']} cores, load average "
+             f"{m['loadavg'][0]:.2f} (start) / {res['loadavg_end'][0]:.2f} (end); "
+             f"uptime: {m.get('uptime', '?')}",
+             f"paper_barge, lambda/L = {LOL}, dt = {DT} s, memory {MEMORY:g} s, "
+             f"Gauss-Seidel hydro -> structure, linear extrapolation; OpenBLAS 1 thread",
              "",
-             f"{'structure':9} {'radiation':11} {'mem':>4} {'mono st/s':>9} {'cosim st/s':>10} "
-             f"{'ratio':>5} {'hydro':>6} {'struct':>6} {'FMI+mst':>7} {'adapt':>6} {'fmpy':>6} "
-             f"{'master':>6} {'order':>5} {'dVBM':>8} {'RSS MB':>6}"]
+             f"{'structure':9} {'radiation':11} {'plain st/s':>10} {'cores st/s':>10} "
+             f"{'cosim st/s':>10} {'fast st/s':>9} {'co/plain':>8} {'fast/pl':>7} "
+             f"{'hydro us':>8} {'struct us':>9} {'FMI+mst us':>10} {'fast us':>7} "
+             f"{'order':>5} {'dVBM cores':>10} {'dVBM plain':>10} {'RSS MB':>6}"]
     for c in res["configurations"]:
-        s = c["split_ms"]
+        s_ = c["split_ms"]
+        pl = c.get("plain") or {}
         lines.append(
-            f"{c['structure']:9} {c['radiation']:11} {c['memory']:4.0f} "
-            f"{c['monolithic']['steps_per_s']:9.0f} {c['cosim']['steps_per_s']:10.0f} "
-            f"{c['ratio_cosim_over_monolithic']:5.2f} {s['hydro']:6.3f} {s['structure']:6.3f} "
-            f"{s['fmi_and_master']:7.3f} {s['profile_fmu_adapter']:6.3f} "
-            f"{s['profile_fmpy_ctypes']:6.3f} {s['profile_master']:6.3f} "
+            f"{c['structure']:9} {c['radiation']:11} {_f(pl.get('steps_per_s'), '10.0f')} "
+            f"{c['monolithic']['steps_per_s']:10.0f} {c['cosim']['steps_per_s']:10.0f} "
+            f"{c['cosim_fastest']['steps_per_s']:9.0f} "
+            f"{_f(c.get('ratio_cosim_over_plain'), '8.2f')} "
+            f"{_f(c.get('ratio_fastest_over_plain'), '7.2f')} "
+            f"{1e3 * s_['hydro']:8.1f} {1e3 * s_['structure']:9.1f} "
+            f"{1e3 * s_['fmi_and_master']:10.1f} {1e3 * s_['fmi_and_master_fastest']:7.1f} "
             f"{c['state_space_order'] if c['state_space_order'] else '-':>5} "
-            f"{c['vbm_max_rel_diff_cosim_vs_monolithic']:8.1e} {c['peak_rss_mb']:6.0f}")
-    lines.append("(times per step in ms; adapt/fmpy/master: cProfile split of the FMI+master "
-                 "overhead scaled to the unprofiled step; dVBM: max |M_cosim - M_mono| / max |M|)")
+            f"{c['vbm_max_rel_diff_cosim_vs_monolithic']:10.1e} "
+            f"{_f(pl.get('vbm_max_rel_diff_vs_cosim'), '10.1e')} {c['peak_rss_mb']:6.0f}")
+    lines.append("(plain: benchmarks/plain.py / plain_fe.py, convolution, the yardstick of both "
+                 "rows of its structure; cores: the FMUs' cores stepped directly; fast: "
+                 "record_every = 10; FMI+mst: co-sim step - hydro - structure core; dVBM: "
+                 "max |M_cosim - M| / max |M|)")
+    for c in res["configurations"]:
+        pc = c.get("per_call_us") or {}
+        if not pc:
+            continue
+        lines.append("")
+        lines.append(f"per call, {c['structure']} {c['radiation']} (us per step, wall, "
+                     f"inclusive):")
+        for k, v in pc.items():
+            lines.append(f"  {k:48} {v:7.1f}")
     if res.get("default_runs"):
         lines.append("")
         for d in res["default_runs"]:
             lines.append(f"default wave_run {d['structure']}: {d['seconds']:.1f} s, peak RSS "
                          f"{d['peak_rss_mb']:.0f} MB")
+    if res.get("sea_state"):
+        r = res["sea_state"]
+        lines.append(f"3-hour JONSWAP sea state (modal, dt {r['dt']:.3g} s, {r['n_steps']} "
+                     f"steps): wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s, peak RSS "
+                     f"{r['peak_rss_mb']:.0f} MB")
     if res.get("rao_sweeps"):
         lines.append("")
         lines.append(f"{'28-point RAO sweep, both structures':40} {'wall s':>7} {'CPU s':>7} "
@@ -352,19 +419,30 @@ def table(res: dict) -> str:
         ref = res["rao_sweeps"][0]["M_mid"]
         for r in res["rao_sweeps"][1:]:
             d = max(abs(a / b - 1) for a, b in zip(r["M_mid"], ref))
-            lines.append(f"  {r['which']}: max |VBM / runs.rao_sweep VBM - 1| = {d:.1e}")
+            lines.append(f"  {r['which']}: max |VBM / convolution VBM - 1| = {d:.1e}")
     return "\n".join(lines)
+
+
+def _uptime() -> str:
+    try:
+        return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+    except OSError:
+        return "?"
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="benchmarks/run.py", description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help="500 steps per run, no RAO sweeps")
-    ap.add_argument("--no-sweep", action="store_true", help="skip the RAO sweep timings")
+    ap.add_argument("--quick", action="store_true", help="1000 steps per run, no RAO sweeps, "
+                                                         "no sea state")
+    ap.add_argument("--no-sweep", action="store_true", help="skip the RAO sweeps and the sea "
+                                                            "state")
+    ap.add_argument("--steps", type=int, default=None, help="steps per run (default 6000)")
     ap.add_argument("--structures", default="modal,fem")
     ap.add_argument("--out", default=str(HERE / "results.json"))
     ap.add_argument("--one", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--default-run", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--sweep", default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--sea-state", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:
         print(json.dumps(run_one(json.loads(args.one))))
@@ -375,23 +453,30 @@ def main(argv=None) -> int:
     if args.sweep:
         print(json.dumps(rao_sweep_timing(args.sweep)))
         return 0
-    res = dict(machine=machine(), case=CASE, lambda_over_L=LOL, configurations=[],
-               default_runs=[], rao_sweeps=[],
+    if args.sea_state:
+        print(json.dumps(sea_state_timing()))
+        return 0
+    res = dict(machine=dict(machine(), uptime=_uptime()), case=CASE, lambda_over_L=LOL,
+               dt=DT, memory=MEMORY, configurations=[], default_runs=[], rao_sweeps=[],
                started=time.strftime("%Y-%m-%d %H:%M:%S"))
-    steps = 500 if args.quick else 2000
+    steps = args.steps or (1000 if args.quick else 6000)
     for structure in args.structures.split(","):
         for radiation in ("convolution", "state_space"):
-            for memory in (60.0, 200.0):
-                cfg = dict(structure=structure, radiation=radiation, memory=memory, steps=steps)
-                print(f"[bench] {cfg}", file=sys.stderr, flush=True)
-                res["configurations"].append(_subprocess(["--one", json.dumps(cfg)]))
+            n = steps if structure == "modal" else steps // 3
+            cfg = dict(structure=structure, radiation=radiation, steps=n,
+                       reps=1 if args.quick else 3)
+            print(f"[bench] {cfg}", file=sys.stderr, flush=True)
+            res["configurations"].append(_subprocess(["--one", json.dumps(cfg)]))
     for structure in args.structures.split(","):
         res["default_runs"].append(_subprocess(["--default-run", structure]))
     if not (args.quick or args.no_sweep):
+        print("[bench] sea state", file=sys.stderr, flush=True)
+        res["sea_state"] = _subprocess(["--sea-state"])
         for which in ("sweeps.rao_sweep", "sweeps.rao_sweep state_space"):
             print(f"[bench] RAO sweep {which}", file=sys.stderr, flush=True)
             res["rao_sweeps"].append(_subprocess(["--sweep", which]))
     res["loadavg_end"] = list(os.getloadavg())
+    res["uptime_end"] = _uptime()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(res, indent=1))

@@ -221,9 +221,12 @@ class HydroelasticSlave(Fmi2Slave):
     # one fmi2GetReal / fmi2SetReal and loops over them in Python (a lambda and a
     # float() per variable: ~1 us each, 120 variables per step for the FE
     # structure).  For value references that are elements of registered arrays
-    # the exchange is done per array with numpy fancy indexing, from a plan
-    # cached per value-reference list, which also holds what is refused in it
-    # (unknown value references, wrong types, variables that cannot be set).
+    # the exchange is done per array, from a plan cached per value-reference list,
+    # which also holds what is refused in it (unknown value references, wrong
+    # types, variables that cannot be set).  In a plan, the elements of one array
+    # that sit side by side in the call and in the array (v[1] ... v[8] asked for in
+    # this order, the usual case) form one run, read or written as one slice; the
+    # rest go by index arrays.
     def _plan(self, vrs, kind, setting):
         key = (kind, setting, tuple(vrs))
         plan = self._plans.get(key)
@@ -235,7 +238,10 @@ class HydroelasticSlave(Fmi2Slave):
 
     def _make_plan(self, vrs, kind, setting):
         """(refusal or None, [(array, indices, positions)], [(position, variable)],
-        [(position, parameter)]) of one get or set of the value references vrs."""
+        [(position, parameter)], runs) of one get or set of the value references vrs;
+        runs: None, or the (attribute, first index, end index, first position, end
+        position, None) of each slice of an array and the (None, 0, 0, position,
+        position + 1, variable) of each scalar, in the order of vrs (Real only)."""
         groups, other, params, bad = {}, [], [], []
         for pos, vr in enumerate(vrs):
             var = self.vars.get(vr)
@@ -264,10 +270,31 @@ class HydroelasticSlave(Fmi2Slave):
             why = bad[0] + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else "")
         arrays = [(attr, np.array(idx, dtype=np.intp), np.array(at, dtype=np.intp))
                   for attr, (idx, at) in groups.items()]
-        return why, arrays, other, params
+        runs = None
+        if not why and kind == "Real" and (arrays or other):
+            runs = [(None, 0, 0, pos, pos + 1, var) for pos, var in other]   # scalars
+            for attr, (idx, at) in groups.items():
+                start = 0
+                for k in range(1, len(idx) + 1):
+                    if k == len(idx) or idx[k] != idx[k - 1] + 1 or at[k] != at[k - 1] + 1:
+                        runs.append((attr, idx[start], idx[k - 1] + 1, at[start], at[k - 1] + 1,
+                                     None))
+                        start = k
+            runs.sort(key=lambda r: r[3])
+            if len(runs) > 16:       # scattered: the index arrays are cheaper
+                runs = None
+        return why, arrays, other, params, runs
 
     def _get(self, vrs, kind):
-        why, arrays, other, _ = self._plan(vrs, kind, False)
+        why, arrays, other, _, runs = self._plan(vrs, kind, False)
+        if runs is not None:
+            out = []
+            for attr, i0, i1, _, _, var in runs:
+                if var is None:
+                    out += getattr(self, attr)[i0:i1].tolist()
+                else:
+                    out.append(float(var.getter()))
+            return out
         if why:
             self._refuse(f"fmi2Get{kind}", f"{why}; {_UNSET[kind]} returned for it")
         if kind == "Real":
@@ -284,13 +311,24 @@ class HydroelasticSlave(Fmi2Slave):
         return out
 
     def _set(self, vrs, values, kind):
-        why, arrays, other, params = self._plan(vrs, kind, True)
+        why, arrays, other, params, runs = self._plan(vrs, kind, True)
         if why is None and self._mode == TERMINATED:
             why = "the instance is terminated"
         if why is None and params and self._mode == STEPPING:
             why = self._check_late_parameters(params, values)
         if why:
             return self._refuse(f"fmi2Set{kind}", f"{why}; nothing was set")
+        if runs is not None:
+            if len(runs) == 1 and runs[0][5] is None:
+                attr, i0, i1, _, _, _ = runs[0]
+                getattr(self, attr)[i0:i1] = values
+            else:
+                for attr, i0, i1, p0, p1, var in runs:
+                    if var is None:
+                        getattr(self, attr)[i0:i1] = values[p0:p1]
+                    else:
+                        var.setter(float(values[p0]))
+            return True
         if arrays:
             vals = np.asarray(values, dtype=float)
             for attr, idx, pos in arrays:
@@ -429,6 +467,21 @@ class HydroelasticSlave(Fmi2Slave):
         return True
 
     def do_step(self, current_time, step_size):
+        # the hot path first: nothing is formatted unless the step is refused
+        if (self._mode == STEPPING and not self._refused and not self._failed
+                and step_size > 0 and math.isfinite(step_size)
+                and abs(current_time - self._time) <= TIME_TOLERANCE * max(1.0, abs(current_time))):
+            try:
+                self.step(current_time, step_size)
+            except Exception as err:  # noqa: BLE001
+                return self._fail(f"doStep at t = {current_time:.6g} s", err)
+            self._time += step_size
+            return True
+        return self._do_step_checked(current_time, step_size)
+
+    def _do_step_checked(self, current_time, step_size):
+        """doStep when one of the hot path's conditions fails: the same checks, in their
+        order, with their messages."""
         where = f"doStep(t = {current_time:.12g} s, h = {step_size:.6g} s)"
         if self._mode != STEPPING:
             after = {INSTANTIATED: "before fmi2EnterInitializationMode",
@@ -505,8 +558,14 @@ class HydroelasticSlave(Fmi2Slave):
 
 
 def check_finite(name, values):
-    """Raise ModelError naming the first non-finite entry of an input array."""
-    values = np.asarray(values, dtype=float)
+    """Raise ModelError naming the first non-finite entry of an input array.
+
+    One sum decides (it is non-finite if an entry is); the entries are looked at only
+    then (or when a sum near the largest double overflows)."""
+    if not (type(values) is np.ndarray and values.dtype == np.float64):
+        values = np.asarray(values, dtype=float)
+    if values.ndim == 1 and math.isfinite(np.add.reduce(values)):
+        return values
     bad = ~np.isfinite(values)
     if np.any(bad):
         i = int(np.argmax(bad))

@@ -322,6 +322,35 @@ HYDRO = (
         choices={0: "IRF convolution", 1: "state space"},
         description="radiation memory: 0 IRF convolution, 1 state-space realisation (cost per "
                     "step independent of memory_time)"),
+    Var("F_fk", OUT, unit="dof_force", size="n",
+        description="Froude-Krylov force on the instantaneous wetted hull, dof {i} "
+                    "(froude_krylov = 1; else 0)"),
+    Var("F_hs", OUT, unit="dof_force", size="n",
+        description="hydrostatic force on the instantaneous wetted hull plus the weight, "
+                    "dof {i}: 0 at rest in calm water for a hull floating at its draft "
+                    "(froude_krylov = 1; else 0)"),
+    Var("froude_krylov", PAR, INT, start=0,
+        choices={0: "linear (database)", 1: "nonlinear (instantaneous wetted hull)"},
+        description="0: linear Froude-Krylov force of the database (the structure carries "
+                    "the hydrostatics); 1: Froude-Krylov and hydrostatic pressure integrated "
+                    "over the hull moved by w and cut at the incident wave (F = F_exc + "
+                    "F_rad + F_fk + F_hs, F_exc the diffraction force alone; the inputs w, v, a "
+                    "read as step means, see step_means; needs an FMU built with "
+                    "hydro.froude_krylov = nonlinear and hydro_side = false; the structure "
+                    "then runs with hydrostatics_on_structure = false)"),
+    Var("wave_stretching", PAR, INT, start=0,
+        choices={0: "linear extrapolation", 1: "Wheeler"},
+        description="pressure above the mean free surface (froude_krylov = 1): 0 the "
+                    "linear pressure below z = 0 continued hydrostatically above it (linear "
+                    "extrapolation), 1 Wheeler stretching of the linear profile "
+                    "(docs/nonlinear-loads.md)"),
+    Var("step_means", PAR, INT, start=0,
+        choices={0: "extrapolated", 1: "interpolated"},
+        description="how the master forms the step means of the inputs w, v, a "
+                    "(froude_krylov = 1): 0 extrapolated from the past steps (linear "
+                    "extrapolation: Jacobi, Gauss-Seidel hydro first), the hull placed at "
+                    "w + v h/2 + a h^2/2 at the step end; 1 interpolated between the step's "
+                    "ends (iterative, Gauss-Seidel structure first): w + v h/2"),
 )
 
 #: the FMUs of each table, and the checks that are not a range of one variable (docs only)

@@ -77,8 +77,10 @@ def build_structure_fmu(case, kind: str, out_dir, basis: str | None = None, data
     return build_fmu(model, config, data, dest, key, force)
 
 
-def hydro_config(case, basis: str, database) -> tuple[dict, dict]:
-    """``config.json`` and ``data.npz`` contents of a Hydro FMU."""
+def hydro_config(case, basis: str, database, *, fk_panel_size=None) -> tuple[dict, dict]:
+    """``config.json`` and ``data.npz`` contents of a Hydro FMU (with the hull panels of
+    :func:`froude_krylov_data` when the case asks for ``hydro.froude_krylov =
+    "nonlinear"``; a linear case's are unchanged)."""
     from .hydrodynamics.database import coefficients
     c = coefficients(database)
     units, force_units = dof_units(basis, c.n_dof)
@@ -95,15 +97,77 @@ def hydro_config(case, basis: str, database) -> tuple[dict, dict]:
                   memory_time=min(case.memory_time, c.irf_duration))
     if c.ss_A is not None:        # state-space realisation (radiation_model = 1)
         config["state_space"] = c.ss_info
-    return config, c.to_arrays()
+    data = c.to_arrays()
+    if getattr(case, "froude_krylov", "linear") == "nonlinear":
+        fk_config, fk_data = froude_krylov_data(case, basis, database, c.dofs,
+                                                panel_size=fk_panel_size)
+        config["froude_krylov"] = fk_config
+        data.update(fk_data)
+    return config, data
 
 
-def build_hydro_fmu(case, basis: str, out_dir, database, force: bool = False) -> Path:
-    """Build ``<case>_hydro_<basis>.fmu`` into out_dir."""
+def froude_krylov_data(case, basis: str, database, dofs, *, panel_size=None,
+                       freeboard=None) -> tuple[dict, dict]:
+    """What the Hydro FMU's nonlinear Froude-Krylov model needs (docs/nonlinear-loads.md).
+
+    - ``fk_triangles`` (n, 3, 3): the immersed hull (:func:`hull_mesh`; the box with
+      ``panel_size``, default the case's) split into triangles and closed by a deck at
+      z = ``freeboard`` (default the draft: no hull depth in the case; the hull is
+      wall-sided above the calm waterline);
+    - ``fk_basis_x``, ``fk_basis``: the interface basis phi_i on a uniform grid of
+      n_elements x ceil(2000 / n_elements) intervals (the stations on grid points);
+    - ``fk_weight`` = -g int m phi_i dx and ``fk_buoyancy`` = rho g int A phi_i dx (the
+      beam's quadrature, A(x) the exact sections of the hull): the still-water load;
+    - ``diffraction_real``, ``diffraction_imag``: the database's diffraction force
+      (omega, wave_direction, dof), the excitation without its Froude-Krylov part.
+    """
+    from fmus.hydro.froude_krylov import projected_areas, triangles_of, with_deck
+    from .hydrodynamics.mesh import hull_mesh
+    hm = hull_mesh(case, panel_size=panel_size if case.mesh_file is None else None,
+                   lid=False)
+    mesh = hm.mesh.merged() if hasattr(hm.mesh, "merged") else hm.mesh
+    freeboard = case.draft if freeboard is None else float(freeboard)
+    tri = with_deck(triangles_of(mesh.vertices, mesh.faces), freeboard)
+    b = basis_from_case(case, basis)
+    n_x = case.n_elements * math.ceil(2000 / case.n_elements) + 1
+    x = np.linspace(case.x_aft, case.x_fore, n_x)
+    weight, buoyancy = still_water_loads(case, basis)
+    D = database["diffraction_force"].transpose("omega", "wave_direction", "influenced_dof")
+    D = D.sel(influenced_dof=list(dofs)).values
+    config = dict(rho=case.rho, g=case.g, x_ref=float(database.attrs["phase_reference_x"]),
+                  depth=None if math.isinf(case.depth) else case.depth,
+                  freeboard=freeboard, panel_size=hm.panel_size, source=hm.source,
+                  n_triangles=int(tri.shape[0]),
+                  waterplane_area=float(projected_areas(tri)[tri[:, :, 2].min(1) > 0].sum()))
+    data = dict(fk_triangles=tri, fk_basis_x=x, fk_basis=b(x), fk_weight=weight,
+                fk_buoyancy=buoyancy, diffraction_real=D.real, diffraction_imag=D.imag)
+    return config, data
+
+
+def still_water_loads(case, basis: str) -> tuple[np.ndarray, np.ndarray]:
+    """(weight, buoyancy) on the interface dofs: -g int m phi_i dx and rho g int A phi_i dx
+    (the beam's quadrature, A(x) the exact sections of the hull at the draft)."""
+    from .hydrodynamics.hull_geometry import hull_sections
+    beam = beam_from_case(case)
+    xq, wq = beam.quadrature()
+    phi_q = basis_from_case(case, basis, beam)(xq)
+    return (-case.g * phi_q @ (wq * beam.m(xq)),
+            case.rho * case.g * phi_q @ (wq * hull_sections(case).area(xq)))
+
+
+def build_hydro_fmu(case, basis: str, out_dir, database, force: bool = False, *,
+                    fk_panel_size=None) -> Path:
+    """Build ``<case>_hydro_<basis>.fmu`` into out_dir (``<case>_hydro_<basis>_nlfk.fmu``,
+    with the hull panels, for a case with ``hydro.froude_krylov = "nonlinear"``;
+    ``fk_panel_size``: its box panels, default the case's ``hydro.panel_size``)."""
     case = resolve(case)
-    config, data = hydro_config(case, basis, database)
-    dest = Path(out_dir) / f"{case.name}_hydro_{basis}.fmu"
-    key = build_key(code_hash(), case.key(), "hydro", basis, config["database_key"])
+    config, data = hydro_config(case, basis, database, fk_panel_size=fk_panel_size)
+    parts = ()
+    suffix = ""
+    if "froude_krylov" in config:
+        parts, suffix = ("froude_krylov", fk_panel_size), "_nlfk"
+    dest = Path(out_dir) / f"{case.name}_hydro_{basis}{suffix}.fmu"
+    key = build_key(code_hash(), case.key(), "hydro", basis, config["database_key"], *parts)
     return build_fmu("hydro", config, data, dest, key, force)
 
 

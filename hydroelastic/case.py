@@ -30,8 +30,8 @@ from .case_checks import (CaseError, EXTRAPOLATE, MAX_CASE_BYTES, MAX_ELASTIC_MO
                           MAX_ELEMENTS, MAX_HEADINGS, MAX_N_OMEGA, MAX_SECTIONS, MAX_SWEEP,
                           MAX_TABLE_POINTS, MESH_FORMATS, as_integer, as_number, boolean,
                           case_name, check_case, check_covers, check_keys, check_mass,
-                          check_mesh_depth, description, integer, mesh_path, number,
-                          number_list, segments_csv, show, string, type_name)
+                          check_mesh_depth, description, integer, lid_setting, mesh_path,
+                          number, number_list, segments_csv, show, string, type_name)
 from .dispersion import frequency_from_wavelength, wavenumber
 
 LOG = logging.getLogger(__name__)
@@ -40,6 +40,9 @@ CASES_DIR = Path(__file__).parent / "cases"
 DEFAULT_CASE = "paper_barge"
 #: the structure models, in the order "both" expands to
 STRUCTURES = ("modal", "fem")
+#: hydro.froude_krylov: the database's linear Froude-Krylov and hydrostatic loads, or those
+#: on the instantaneous wetted hull (docs/nonlinear-loads.md)
+FROUDE_KRYLOV = ("linear", "nonlinear")
 #: the interface basis each structure exchanges with the Hydro FMU
 BASIS_OF = {"modal": "modal", "fem": "stations"}
 
@@ -71,7 +74,7 @@ KEYS = {
     "structure": ("n_elastic_modes", "n_elements", "damping_ratio",
                   "output_sections_x_over_L", "output_sections_x"),
     "hydro": ("headings_deg", "omega_min", "omega_max", "n_omega", "panel_size",
-              "memory_time", "irf_dt"),
+              "memory_time", "irf_dt", "lid", "froude_krylov"),
     "waves": ("lambda_over_L", "amplitude"),
 }
 TABLES = tuple(k for k in KEYS if k)
@@ -121,6 +124,8 @@ class Case:
     wave_amplitude: float
     source: str = ""
     extra: dict = field(default_factory=dict)   # always {}: unknown tables are errors
+    lid: object = "auto"          # hydro.lid: "auto", True or False (hydrodynamics.mesh)
+    froude_krylov: str = "linear"  # hydro.froude_krylov: "linear" or "nonlinear" (Hydro FMU)
 
     @property
     def beam_length(self) -> float:
@@ -131,6 +136,10 @@ class Case:
         d = asdict(self)
         d.pop("source", None)
         d.pop("description", None)
+        if d.get("lid") == "auto":      # the default: the keys of the cases before it
+            d.pop("lid")
+        if d.get("froude_krylov") == "linear":      # the default: keys as before it
+            d.pop("froude_krylov")
         if self.mesh_file:       # the mesh's content, not where the case is installed
             d["mesh_sha"] = hashlib.sha256(Path(self.mesh_file).read_bytes()).hexdigest()
             d["mesh_file"] = Path(self.mesh_file).name
@@ -415,7 +424,9 @@ def _hydro(t: dict, hull: dict) -> dict:
         panel_size=number(t, "panel_size", "hydro", max(hull["length"] / 40, hull["draft"] / 2),
                           positive=True, unit=" in m"),
         memory_time=number(t, "memory_time", "hydro", 120.0, positive=True, unit=" in s"),
-        irf_dt=number(t, "irf_dt", "hydro", 0.05, positive=True, unit=" in s"))
+        irf_dt=number(t, "irf_dt", "hydro", 0.05, positive=True, unit=" in s"),
+        lid=lid_setting(t.get("lid", "auto"), "hydro.lid"),
+        froude_krylov=string(t, "froude_krylov", "hydro", "linear", choices=FROUDE_KRYLOV))
 
 
 def _waves(t: dict) -> dict:

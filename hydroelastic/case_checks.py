@@ -186,6 +186,15 @@ def string(d: dict, key: str, where: str, default=None, *, choices=None) -> str:
     return val
 
 
+def lid_setting(val, name: str = "hydro.lid"):
+    """``hydro.lid``: "auto" (a lid only where the first irregular frequency falls inside
+    the grid), true or false (docs/hydro.md, "Thin and very flexible structures")."""
+    if val is True or val is False or (isinstance(val, str) and val == "auto"):
+        return val
+    raise CaseError(f"{name} = {show(val)} is {type_name(val)}; expected \"auto\", true or "
+                    f"false")
+
+
 def number_list(val, name: str, *, example: str, min_len: int = 1, max_len=None,
                 reason: str = "", **kw) -> list:
     """A list of finite numbers (``kw``: as :func:`as_number`)."""
@@ -403,6 +412,11 @@ def _check_hydro(case) -> None:
     if len({round(v, 9) % 360 for v in h}) < len(h):
         raise CaseError(f"hydro.headings_deg = {[round(math.degrees(v), 9) for v in case.headings]}"
                         f" repeats a heading (modulo 360); allowed: distinct headings")
+    lid_setting(getattr(case, "lid", "auto"))
+    fk = getattr(case, "froude_krylov", "linear")
+    if fk not in ("linear", "nonlinear"):
+        raise CaseError(f"hydro.froude_krylov = {show(fk)}; allowed: 'linear', "
+                        f"'nonlinear' (docs/nonlinear-loads.md)")
     dt, T = case.irf_dt, case.memory_time
     if not (dt > 0 and T > 0 and dt <= T / MIN_IRF_STEPS):
         raise CaseError(f"hydro.irf_dt = {dt} s must be > 0 and <= hydro.memory_time / "

@@ -3,7 +3,11 @@
 Knows only FMUs and their variables (read from the modelDescription):
 structure ``v[i]`` -> hydro ``v[i]`` and hydro ``F[i]`` -> structure ``F[i]``,
 plus ``w[i]`` and ``a[i]`` for the hydro-side variant (A_inf and C in the
-Hydro FMU).
+Hydro FMU), and ``w[i]`` for the nonlinear Froude-Krylov model (the Hydro FMU
+integrates the incident-wave and hydrostatic pressure over the hull placed at
+w: docs/nonlinear-loads.md; the structure then carries no hydrostatic
+restoring, the Hydro FMU the hydrostatics and the weight, and it takes w and a
+as step means like v, ``step_means`` set from the scheme).
 
 Default coupling (measured in docs/coupling.md): the structure integrates its
 force as a linear ramp to the value set (``force_interpolation = 1``) and
@@ -26,8 +30,20 @@ def array_size(fmu_path, name: str) -> int:
     return sum(1 for v in md.modelVariables if v.name.startswith(name + "["))
 
 
+def step_means(scheme: Scheme) -> int:
+    """The Hydro FMU's ``step_means`` for a scheme: 1 (interpolated between the step's ends)
+    when the Hydro FMU gets the fresh structure outputs (iterative schemes, Gauss-Seidel
+    with the structure first), else 0 (extrapolated from the past steps)."""
+    if scheme.kind == "iterative":
+        return 1
+    if scheme.kind == "gauss-seidel" and list(scheme.order).index("hydro") > 0:
+        return 1
+    return 0
+
+
 def coupled_system(structure_fmu, hydro_fmu, *, step_size: float, stop_time: float,
                    scheme: Scheme | None = None, hydro_side: bool = False,
+                   froude_krylov: bool = False,
                    structure_parameters: dict | None = None,
                    hydro_parameters: dict | None = None, record=None,
                    record_every: int = 1, name: str = "hydroelastic") -> System:
@@ -43,6 +59,10 @@ def coupled_system(structure_fmu, hydro_fmu, *, step_size: float, stop_time: flo
     hydro_side : bool
         A_inf and C in the Hydro FMU (the added-mass instability experiment):
         the structure then carries neither.
+    froude_krylov : bool
+        The Hydro FMU's nonlinear Froude-Krylov and hydrostatic loads
+        (``froude_krylov = 1``; an FMU built with the hull panels): structure
+        ``w``, ``a`` -> hydro ``w``, ``a``, ``hydrostatics_on_structure = false``.
     structure_parameters, hydro_parameters : dict
         FMU parameter values (override the defaults set here).
     record : list of str, optional
@@ -58,16 +78,22 @@ def coupled_system(structure_fmu, hydro_fmu, *, step_size: float, stop_time: flo
     if hydro_side:
         sp.update(added_mass_on_structure=False, hydrostatics_on_structure=False)
         hp.update(hydro_side=True)
+    scheme = scheme or Scheme(kind="gauss-seidel", order=["hydro", "structure"],
+                              extrapolation="linear")
+    if froude_krylov:
+        if hydro_side:
+            raise ValueError("froude_krylov and hydro_side: the hydrostatic restoring would "
+                             "be counted twice")
+        sp.update(hydrostatics_on_structure=False)
+        hp.update(froude_krylov=1, step_means=step_means(scheme))
     sp.update(structure_parameters or {})
     hp.update(hydro_parameters or {})
     structure_mode = "end" if sp.get("force_interpolation", 0) == 1 else "mean"
     conns = connect_arrays("structure", "v", "hydro", "v", n)
     conns += connect_arrays("hydro", "F", "structure", "F", n)
-    if hydro_side:
+    if hydro_side or froude_krylov:
         conns += connect_arrays("structure", "w", "hydro", "w", n)
         conns += connect_arrays("structure", "a", "hydro", "a", n)
-    scheme = scheme or Scheme(kind="gauss-seidel", order=["hydro", "structure"],
-                              extrapolation="linear")
     record = record or ["structure.M[*]", "structure.V[*]", "structure.w[*]",
                         "structure.q[*]", "hydro.eta", "hydro.F_exc[*]"]
     return System(

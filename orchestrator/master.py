@@ -59,7 +59,7 @@ from .errors import DivergenceError, FMUError, MasterError
 from .results import _Recording, write_results
 from .stepping import _Stepping
 from .system import System
-from .units import fmi_callbacks
+from .units import check_status, fmi_callbacks
 from .wiring import _Setup
 
 # importable from here as before the split (the studies and the tests use them)
@@ -124,6 +124,10 @@ class _Master(_Setup, _Stepping, _Recording):
         self.h = system.step_size
         self.n_steps = system.n_steps
         self.bound = min(system.divergence_bound, float(np.finfo(float).max))
+        # sum of squares <= bound^2 proves every |value| <= bound (one dot product); only
+        # when it fails are the values looked at one by one
+        self.bound2 = self.bound * self.bound if self.bound < 1e150 else -1.0
+        self.recording = True          # does the step in progress end on a recorded row?
         self.progress = _Progress(progress, self.n_steps)
         self.units = []
         self.by_name = {}
@@ -189,22 +193,37 @@ class _Master(_Setup, _Stepping, _Recording):
             u.release()
 
     # -- exchange -------------------------------------------------------------
+    # The FMI calls go to the FMUs' raw functions with prebuilt arguments
+    # (orchestrator.units); outputs that only feed the recorder are read on the steps
+    # that end on a recorded row only (the interface values on every step).
     def _set_inputs(self, u, source):
         if u.n_in:
             self.current = u
             source.take(u.in_src, out=u.in_np)
-            u.set_real(u.c, u.in_vr, u.n_in, u.in_val)
+            st = u.fmi_set_real(u.cv, u.in_vr, u.c_n_in, u.in_val)
+            if st > 1:
+                check_status(st, "fmi2SetReal")
 
     def _read(self, u, check=True):
-        """getReal of the unit's outputs into ``Y`` (and its buffer); divergence check."""
+        """getReal of the unit's outputs into ``Y`` (and its buffer); divergence check.
+        Off the recorded steps, only the interface values are read (and checked)."""
         if not u.n_out:
             return
         self.current = u
-        u.get_real(u.c, u.out_vr, u.n_out, u.out_val)
+        if self.recording:
+            st = u.fmi_get_real(u.cv, u.out_vr, u.c_n_out, u.out_val)
+            x = u.out_np
+        else:
+            if not u.n_if_out:
+                return
+            st = u.fmi_get_real(u.cv, u.out_vr, u.c_n_if_out, u.out_val)
+            x = u.out_if
+        if st > 1:
+            check_status(st, "fmi2GetReal")
         u.Y_s[...] = u.out_if
-        if check:
-            np.abs(u.out_np, out=u.out_abs)
-            if not u.out_abs.max() <= self.bound:
+        if check and not x @ x <= self.bound2:
+            np.abs(x, out=u.out_abs[:x.size])
+            if not u.out_abs[:x.size].max() <= self.bound:
                 self._diverged(u)
 
     def _read_all(self, check=True):
@@ -213,7 +232,11 @@ class _Master(_Setup, _Stepping, _Recording):
 
     def _do_step(self, u, t, flag):
         self.current = u
-        u.do_step(u.c, t, self.h, flag)
+        u.c_t.value = t
+        u.c_h.value = self.h
+        st = u.fmi_do_step(u.cv, u.c_t, u.c_h, u.c_flag[flag])
+        if st > 1:
+            check_status(st, "fmi2DoStep")
 
     def _simulate(self):
         kind = self.kind
@@ -222,23 +245,29 @@ class _Master(_Setup, _Stepping, _Recording):
         U_n, U_nm1, U_nm2, Y = self.U_n, self.U_nm1, self.U_nm2, self.Y
         stride = self.progress.stride
         it_max, res_max = 0, 0.0
+        t0, h = self.t0, self.h
         for n in range(N):
-            t = self.t0 + n * self.h
+            t = t0 + n * h
             self.step, self.time = n, t
+            done = n + 1
+            rec = done % every == 0 or done == N
+            self.recording = rec
             iters, res = step(n, t)
             U_nm2[:] = U_nm1
             U_nm1[:] = U_n
             U_n[:] = Y
-            it_max = max(it_max, iters)
-            res_max = max(res_max, res)
-            done = n + 1
-            if done % every == 0 or done == N:
-                self._record(self.t0 + done * self.h, it_max, res_max)
+            if iters > it_max:
+                it_max = iters
+            if res > res_max:
+                res_max = res
+            if rec:
+                self._record(t0 + done * h, it_max, res_max)
                 it_max, res_max = 0, 0.0
             if done % stride == 0 or done == N:
                 self.progress(done)
             if interrupt.pending is not None:
                 interrupt.check()
+        self.recording = True
         self.status = "completed"
         if self.not_converged:
             LOG.warning("iterative scheme: %d of %d steps did not converge to tolerance %.3e "
@@ -275,6 +304,15 @@ class _Master(_Setup, _Stepping, _Recording):
                         status=status, fmu_log=log)
 
     def _diverged(self, u):
+        if not self.recording:     # the recorded outputs of the row below, fresh
+            self.recording = True
+            try:
+                for w in self.units:
+                    if w is not u and w.n_out:
+                        w.fmi_get_real(w.cv, w.out_vr, w.c_n_out, w.out_val)
+                u.fmi_get_real(u.cv, u.out_vr, u.c_n_out, u.out_val)
+            except Exception:
+                pass
         vals = u.out_np
         bad = [i for i in range(u.n_out)
                if not (math.isfinite(vals[i]) and abs(vals[i]) <= self.bound)]

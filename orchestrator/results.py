@@ -15,6 +15,7 @@ import numpy as np
 import xarray as xr
 
 from .files import atomic_path
+from .units import check_status
 
 from .variables import unit_of
 
@@ -39,11 +40,15 @@ class _Recording:
                 u.out_np.take(u.rec_real_pos, out=rec_row[c0:c1])
             if u.n_ri:
                 self.current = u
-                u.get_integer(u.c, u.ri_vr, u.n_ri, u.ri_val)
+                st = u.fmi_get_integer(u.cv, u.ri_vr, u.c_n_ri, u.ri_val)
+                if st > 1:
+                    check_status(st, "fmi2GetInteger")
                 rec_row[c1:c2] = u.ri_np
             if u.n_rb:
                 self.current = u
-                u.get_boolean(u.c, u.rb_vr, u.n_rb, u.rb_val)
+                st = u.fmi_get_boolean(u.cv, u.rb_vr, u.c_n_rb, u.rb_val)
+                if st > 1:
+                    check_status(st, "fmi2GetBoolean")
                 rec_row[c2:c3] = u.rb_np
         self.rec_time[row] = t
         self.rec_iter[row] = iters

@@ -145,27 +145,59 @@ class _Stepping:
     exchange methods ``_set_inputs``, ``_read``, ``_read_all`` and ``_do_step``.
     """
 
-    def _predict(self, p):
+    def _predict(self, p, mean=True, end=True):
         hist = (self.U_n, self.U_nm1, self.U_nm2)
-        _combine(self.W_mean, MEAN_WEIGHTS[p], hist, self.scratch)
-        _combine(self.W_end, END_WEIGHTS[p], hist, self.scratch)
+        if mean:
+            _combine(self.W_mean, MEAN_WEIGHTS[p], hist, self.scratch)
+        if end:
+            _combine(self.W_end, END_WEIGHTS[p], hist, self.scratch)
+
+    def _explicit_plan(self):
+        """What an explicit step needs to compute, from the wiring (once): whether any
+        input takes a predicted step mean / end value, and for Gauss-Seidel which
+        units' fresh outputs a later unit takes as end value / step mean.  Values
+        nobody reads are not computed (the inputs are the same)."""
+        gs = self.kind == "gauss-seidel"
+        position = {u.name: i for i, u in enumerate(self.sequence)}
+        owner = {}
+        for u in self.units:
+            for k in range(u.if_slice.start, u.if_slice.stop):
+                owner[k] = u
+        pred_mean = pred_end = False
+        fresh = {u.name: [False, False] for u in self.units}     # (end, mean) of followers
+        for u in self.units:
+            for k in u.in_src:
+                src = owner[int(k)]
+                if gs and position[src.name] < position[u.name]:
+                    fresh[src.name][0 if u.end_mode else 1] = True
+                elif u.end_mode:
+                    pred_end = True
+                else:
+                    pred_mean = True
+        self._xplan = (pred_mean, pred_end,
+                       [(u, fresh[u.name][0], fresh[u.name][1]) for u in self.sequence])
+        return self._xplan
 
     def _step_explicit(self, n, t):
+        plan = getattr(self, "_xplan", None) or self._explicit_plan()
+        pred_mean, pred_end, sequence = plan
         p = min(self.p_max, n)
-        self._predict(p)
+        self._predict(p, pred_mean, pred_end)
         gs = self.kind == "gauss-seidel"
         q = min(self.p_max, 1)           # follower: new value (hold) or (u_n + u_n+1)/2
         fw = FOLLOWER_MEAN_WEIGHTS[q]
-        for u in self.sequence:
+        for u, end_fresh, mean_fresh in sequence:
             self._set_inputs(u, self.W_end if u.end_mode else self.W_mean)
             self._do_step(u, t, 1)
             if gs:
                 self._read(u)
-                u.We_s[...] = u.Y_s
-                if q == 0:
-                    u.Wm_s[...] = u.Y_s
-                else:
-                    _combine(u.Wm_s, fw, (u.Y_s, u.Un_s), u.tmp_s)
+                if end_fresh:
+                    u.We_s[...] = u.Y_s
+                if mean_fresh:
+                    if q == 0:
+                        u.Wm_s[...] = u.Y_s
+                    else:
+                        _combine(u.Wm_s, fw, (u.Y_s, u.Un_s), u.tmp_s)
         if not gs:
             self._read_all()
         return 1, 0.0

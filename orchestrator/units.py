@@ -1,19 +1,32 @@
 """One FMU of a run: :class:`_Unit`, an fmpy ``FMU2Slave`` with its exchange buffers.
 
-The master (:mod:`orchestrator.master`) talks to the FMUs through the raw fmpy
-functions cached by :meth:`_Unit.bind` on preallocated ctypes arrays (built
-once by :meth:`_Unit.build_buffers`), so that a step allocates nothing.  Here
-also: reading and checking the model description (:func:`load_unit`), typing
-parameter values (:func:`coerce_parameter`) and the FMI callbacks whose
-logger keeps the last messages of each FMU (:func:`fmi_callbacks`).
+The master (:mod:`orchestrator.master`) steps the FMUs by calling the shared
+library's ``fmi2SetReal``, ``fmi2DoStep`` and ``fmi2GetReal`` (and the Integer and
+Boolean getters of the recorder) directly, as ctypes function pointers bound by
+:meth:`_Unit.bind` with every argument prebuilt (the component, the preallocated
+value-reference and value arrays of :meth:`_Unit.build_buffers`, their lengths):
+no fmpy Python wrapper, no argument conversion, nothing allocated per step.  The
+status is checked as fmpy does (:func:`check_status`: ``FMICallException`` for
+anything worse than a warning).  The calls keep the GIL (the FMUs run Python in
+this process; releasing it and taking it back in the FMU costs a round trip
+per call); set ``ORCHESTRATOR_RELEASE_GIL=1`` for FMUs that block.  The life
+cycle (instantiate, initialise, terminate, free) stays with fmpy.
+
+Here also: reading and checking the model description (:func:`load_unit`),
+typing parameter values (:func:`coerce_parameter`), the FMI callbacks whose
+logger keeps the last messages of each FMU (:func:`fmi_callbacks`) and the
+per-process reuse of an FMU's unpacked folder (:func:`unpacked`).
 """
 from __future__ import annotations
 
+import atexit
 import collections
 import ctypes
 import difflib
 import logging
+import os
 import shutil
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +36,8 @@ from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
                        fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real,
                        fmi2ValueReference)
+
+from fmpy.fmi1 import FMICallException
 
 from .system import SystemDescriptionError
 
@@ -40,6 +55,96 @@ def _close(name, candidates) -> str:
 def _ctypes_array(ctype, values=()):
     values = list(values)
     return (ctype * max(1, len(values)))(*values)
+
+
+#: calls of the hot path keep the GIL unless this is set (see the module docstring)
+_RELEASE_GIL = os.environ.get("ORCHESTRATOR_RELEASE_GIL", "") not in ("", "0")
+_PROTO = (ctypes.CFUNCTYPE if _RELEASE_GIL else ctypes.PYFUNCTYPE)(ctypes.c_int)
+
+
+def raw_function(fmu, name: str):
+    """``name`` of the FMU's shared library as a ctypes function pointer without argument
+    conversion (the caller passes ctypes objects) returning the fmi2Status as an int."""
+    address = ctypes.cast(getattr(fmu.dll, name), ctypes.c_void_p).value
+    f = _PROTO(address)
+    f.argtypes = None
+    return f
+
+
+def check_status(status: int, function: str) -> None:
+    """Raise ``FMICallException`` for a status worse than fmi2Warning, as fmpy does."""
+    if status > 1:
+        raise FMICallException(function=function, status=status)
+
+
+# --------------------------------------------------------------------------
+# unpacked FMUs, reused within a process
+# --------------------------------------------------------------------------
+_UNPACKED: dict = {}      # (path, size, mtime) -> [folder, instances using it, owner pid]
+_UNPACKED_LOCK = threading.Lock()
+
+
+def unpacked(path: Path) -> str:
+    """The unpacked folder of the FMU at ``path``, extracted once per process and
+    version of the file (size, mtime) and shared by the instances that use it; see
+    :func:`release_unpacked`.  A sweep's worker unpacks each FMU once for all its
+    points (a forked worker uses its parent's folders).  A process removes the folders
+    it unpacked when it exits (also a multiprocessing worker)."""
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    with _UNPACKED_LOCK:
+        entry = _UNPACKED.get(key)
+        if entry is not None and not Path(entry[0]).is_dir():
+            entry = None
+        if entry is None:
+            for old in [k for k in _UNPACKED if k[0] == key[0] and k != key]:
+                _drop(old)           # an older version of the same file
+            entry = _UNPACKED[key] = [fmpy.extract(str(path)), 0, os.getpid()]
+            _finalize_here()
+        entry[1] += 1
+        return entry[0]
+
+
+def release_unpacked(folder: str) -> None:
+    """One instance less uses ``folder`` (it stays for the next run of the process)."""
+    with _UNPACKED_LOCK:
+        for entry in _UNPACKED.values():
+            if entry[0] == folder:
+                entry[1] = max(0, entry[1] - 1)
+
+
+def _drop(key):
+    folder, users, owner = _UNPACKED[key]
+    if users == 0:
+        if owner == os.getpid():
+            shutil.rmtree(folder, ignore_errors=True)
+        del _UNPACKED[key]
+
+
+def _remove_unpacked():
+    """Remove the folders this process unpacked (not those a forked parent owns)."""
+    for key, (folder, _, owner) in list(_UNPACKED.items()):
+        if owner == os.getpid():
+            shutil.rmtree(folder, ignore_errors=True)
+            del _UNPACKED[key]
+
+
+atexit.register(_remove_unpacked)
+_FINALIZED_IN = set()          # pids with the multiprocessing finalizer registered
+
+
+def _finalize_here():
+    """Register the removal as a multiprocessing finalizer in this process: a pool worker
+    leaves by os._exit after its finalizers, without atexit (and a forked child starts
+    with the registry cleared)."""
+    if os.getpid() in _FINALIZED_IN:
+        return
+    _FINALIZED_IN.add(os.getpid())
+    try:
+        from multiprocessing import util
+        util.Finalize(None, _remove_unpacked, exitpriority=0)
+    except Exception as exc:        # pragma: no cover - no multiprocessing
+        LOG.debug("no multiprocessing finalizer for the unpacked FMUs: %s", exc)
 
 
 def load_unit(comp, kind: str) -> "_Unit":
@@ -179,6 +284,7 @@ class _Unit:
         self.out_np = np.ctypeslib.as_array(self.out_val)[:self.n_out]
         self.out_abs = np.zeros(self.n_out)
         n_if = self.if_slice.stop - self.if_slice.start
+        self.n_if_out = n_if
         self.out_if = self.out_np[:n_if]
         self.rec_real_pos = np.array([self.out_names.index(n) for n in self.rec_real],
                                      dtype=np.intp)
@@ -192,20 +298,34 @@ class _Unit:
 
     # -- life cycle -----------------------------------------------------------
     def instantiate(self, callbacks):
-        """Unpack, load and instantiate the FMU (with logging on)."""
-        self.unzip_dir = fmpy.extract(str(self.fmu_path))
+        """Unpack (once per process, :func:`unpacked`), load and instantiate the FMU (with
+        logging on)."""
+        self.unzip_dir = unpacked(self.fmu_path)
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzip_dir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
                              instanceName=self.name)
         self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
 
     def bind(self):
-        """Cache the raw fmpy functions (they raise FMICallException on status > warning)."""
+        """The FMI functions of the hot path as raw ctypes pointers, their arguments
+        prebuilt (see the module docstring; the caller checks the status with
+        :func:`check_status`)."""
         f = self.fmu
         self.c = f.component
-        self.set_real, self.get_real = f.fmi2SetReal, f.fmi2GetReal
-        self.get_integer, self.get_boolean = f.fmi2GetInteger, f.fmi2GetBoolean
-        self.do_step = f.fmi2DoStep
+        self.cv = ctypes.c_void_p(f.component)
+        self.fmi_set_real = raw_function(f, "fmi2SetReal")
+        self.fmi_get_real = raw_function(f, "fmi2GetReal")
+        self.fmi_get_integer = raw_function(f, "fmi2GetInteger")
+        self.fmi_get_boolean = raw_function(f, "fmi2GetBoolean")
+        self.fmi_do_step = raw_function(f, "fmi2DoStep")
+        self.c_n_in = ctypes.c_size_t(self.n_in)
+        self.c_n_out = ctypes.c_size_t(self.n_out)
+        self.c_n_if_out = ctypes.c_size_t(self.n_if_out)
+        self.c_n_ri = ctypes.c_size_t(self.n_ri)
+        self.c_n_rb = ctypes.c_size_t(self.n_rb)
+        self.c_t = ctypes.c_double(0.0)         # doStep's communication point
+        self.c_h = ctypes.c_double(0.0)         # and step size
+        self.c_flag = (ctypes.c_int(0), ctypes.c_int(1))   # noSetFMUStatePriorToCurrentPoint
 
     def release(self):
         """Terminate and free the instance as far as its state allows; remove the unpacked FMU."""
@@ -234,5 +354,5 @@ class _Unit:
                 LOG.debug("freeInstance of %s failed: %s", self.name, exc)
             self.fmu = None
         if self.unzip_dir is not None:
-            shutil.rmtree(self.unzip_dir, ignore_errors=True)
+            release_unpacked(self.unzip_dir)
             self.unzip_dir = None

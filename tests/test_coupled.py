@@ -41,13 +41,18 @@ def test_cosimulation_matches_frequency_domain(runs, structure, lol):
 PINNED_VBM = {("modal", 0.5): 131927999.84122524, ("modal", 1.0): 741730059.7490566,
               ("modal", 2.0): 475834465.8965487, ("fem", 0.5): 132659650.11694784,
               ("fem", 1.0): 742836367.5001142, ("fem", 2.0): 476307283.07208437}
+#: modal: to round-off; FE: the stations convolution is summed in 16-step blocks by one
+#: BLAS matrix product since the speed work (issue 12), which reorders the additions: the
+#: FE pins moved by 1.0e-12 and 7.5e-12 (relative); 1e-10 is still far below any change
+#: of model, scheme or step
+PINNED_REL = {"modal": 1e-12, "fem": 1e-10}
 
 
 @pytest.mark.parametrize("structure", ["modal", "fem"])
 @pytest.mark.parametrize("lol", [0.5, 1.0, 2.0])
 def test_midship_vbm_is_what_it_was(runs, structure, lol):
     got = runs[structure, lol].amplitudes["M"][MID]
-    assert got == pytest.approx(PINNED_VBM[structure, lol], rel=1e-12, abs=0)
+    assert got == pytest.approx(PINNED_VBM[structure, lol], rel=PINNED_REL[structure], abs=0)
 
 
 @pytest.mark.parametrize("lol", [0.5, 1.0, 2.0])

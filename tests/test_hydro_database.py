@@ -206,6 +206,9 @@ def _check_real_hull(kind):
     case = resolve("issc_6750teu")
     sec = hull_sections(case)
     assert beam_from_case(case).total_mass() / case.rho == pytest.approx(sec.volume, rel=0.01)
+    # hydro.lid = "auto" would leave the lid out of a 0.5 rad/s grid (the first irregular
+    # frequency, about 1 rad/s, is above it): ask for it, the lid is what is checked here
+    case = dataclasses.replace(case, lid=True)
     ds = build_database(case, kind, omegas=[0.5], cache_dir=False, progress=False)
     assert ds.attrs["mesh_panels"] == 4968 and ds.attrs["mesh_symmetric"] == 1
     assert ds.attrs["lid_panels"] > 0

@@ -33,15 +33,18 @@ import math
 
 import numpy as np
 
-from .state_space import StateSpaceRadiation, check_step_input  # eager: see state_space
+from .state_space import (StateSpaceError, StateSpaceRadiation,  # eager: see state_space
+                          check_step_input)
 from .waves import ExcitationForce
 
 LOG = logging.getLogger(__name__)
 
-#: largest n * n * m (dofs^2 x history intervals) done as one matrix-vector product
-_GEMV_MAX = 100_000
 #: radiation models of HydroModel
 RADIATION_MODELS = ("convolution", "state_space")
+#: bases of at least this many dofs take the far part of the convolution in blocks (below)
+BLOCK_MIN_DOFS = 16
+#: steps per block: the far part of the next BLOCK_STEPS forces in one matrix product
+BLOCK_STEPS = 16
 
 
 class RadiationError(ValueError):
@@ -80,9 +83,14 @@ class RadiationMemory:
                                  f"the database with a longer case memory_time")
         self.time, self.K, self.h, self.memory_time = t, K, float(h), T
         self.n = K.shape[1]
-        # cumulative integral at the nodes (exact for piecewise-linear K)
-        self.Kc = np.concatenate([np.zeros((1, self.n, self.n)),
-                                  np.cumsum(0.5 * h * (K[1:] + K[:-1]), axis=0)])
+        # cumulative integral at the nodes (exact for piecewise-linear K), in place:
+        # Kc[k] = sum_{j<k} 0.5 h (K[j+1] + K[j])
+        Kc = np.empty_like(K)
+        Kc[0] = 0.0
+        np.add(K[1:], K[:-1], out=Kc[1:])
+        Kc[1:] *= 0.5 * h
+        np.cumsum(Kc[1:], axis=0, out=Kc[1:])
+        self.Kc = Kc
         self._weights_cache = {}
         self._wmat_cache = {}
         self.reset()
@@ -101,7 +109,23 @@ class RadiationMemory:
         self._start = 0
         self._end = 0
         self.elapsed = 0.0
+        self._reset_caches()
+
+    def _reset_caches(self):
         self._force = None
+        self._buf = np.zeros(self.n)          # F_mem of the fast path (copied out)
+        self._run = 0          # first interval of the run of identical steps ending at _end
+        self._spans = {}       # (dt, L) -> np.sum of L intervals of dt, as computed
+        self._wm = (None, None)               # (dt, weight matrix) of the last fast step
+        # the fast path's window: the last C velocities of a constant step dt in a ring
+        # written twice (so that they are always one contiguous, chronological block),
+        # zeros before the first interval; C = the weight matrix's blocks
+        self._ring = None
+        self._ring_dt = None
+        self._ring_pos = 0
+        self._count = 0         # steps since the last reset or set_state
+        self._block = None      # (first step, far parts (B, n)) of the current block
+        self._X = getattr(self, "_X", None)     # the block's shifted windows (B, C n)
 
     def get_state(self) -> dict:
         """Deep copy of the history (for iterative coupling: restore with :meth:`set_state`)."""
@@ -121,33 +145,117 @@ class RadiationMemory:
         self._D[:V.shape[0]] = D
         self._start, self._end = 0, V.shape[0]
         self.elapsed = float(state["elapsed"])
-        self._force = None
+        self._reset_caches()
+        m = self._end
+        run = m - 1
+        while run > 0 and self._D[run - 1] == self._D[m - 1]:
+            run -= 1
+        self._run = max(run, 0)
 
     # --- stepping ------------------------------------------------------------
     def step(self, v, dt: float) -> np.ndarray:
         """Append an interval of length dt (s) with the held velocity v; return F_mem at its end."""
         v, dt = check_step_input(v, dt, self.n, RadiationError)
-        if self._end == self._V.shape[0]:
-            m = self._end - self._start
+        self.advance(v, dt)
+        return self.force()
+
+    def advance(self, v, dt: float) -> None:
+        """:meth:`step` without the input checks and the returned copy (v: float (n,),
+        dt > 0); the force is computed when asked for (:meth:`force`)."""
+        end = self._end
+        if end == self._V.shape[0]:
+            m = end - self._start
             if m > self._V.shape[0] // 2:
                 newV = np.zeros((2 * self._V.shape[0], self.n))
                 newD = np.zeros(2 * self._V.shape[0])
             else:
                 newV, newD = self._V, self._D
-            newV[:m] = self._V[self._start:self._end]
-            newD[:m] = self._D[self._start:self._end]
-            self._V, self._D, self._start, self._end = newV, newD, 0, m
+            newV[:m] = self._V[self._start:end]
+            newD[:m] = self._D[self._start:end]
+            self._run = max(self._run - self._start, 0)
+            self._V, self._D, self._start, end = newV, newD, 0, m
         self._force = None
-        self._V[self._end] = v
-        self._D[self._end] = dt
-        self._end += 1
+        self._count += 1
+        self._V[end] = v
+        if self._ring_dt is not None:
+            if dt == self._ring_dt:
+                ring, pos = self._ring, self._ring_pos
+                C = ring.shape[0] // 2
+                ring[pos] = v
+                ring[pos + C] = v
+                self._ring_pos = pos + 1 if pos + 1 < C else 0
+            else:
+                self._ring_dt = None           # rebuilt when the steps are constant again
+                self._block = None
+        D = self._D
+        D[end] = dt
+        if end == 0 or D[end - 1] != dt:
+            self._run = end
+        end += 1
+        self._end = end
         self.elapsed += dt
         # drop intervals that lie entirely beyond the memory time
-        span = float(np.sum(self._D[self._start + 1:self._end]))
-        while self._end - self._start > 1 and span >= self.memory_time:
-            self._start += 1
-            span -= self._D[self._start]
-        return self.force()
+        start = self._start
+        L = end - start - 1
+        if self._run <= start + 1:
+            # the intervals after the oldest are identical: their sum depends on (dt, L)
+            # only (numpy's pairwise sum of L equal values), computed once
+            span = self._spans.get((dt, L))
+            if span is None:
+                if len(self._spans) > 64:
+                    self._spans.clear()
+                span = self._spans[(dt, L)] = float(np.sum(D[start + 1:end]))
+        else:
+            span = float(np.sum(D[start + 1:end]))
+        T = self.memory_time
+        while end - start > 1 and span >= T:
+            start += 1
+            span -= D[start]
+        self._start = start
+
+    def _blocked(self, Wm, window, C, out):
+        """F_mem in blocks of B = BLOCK_STEPS steps (large bases, where the one product per
+        step is bound by reading the (n, C n) weights): at the first step of a block the
+        *far* parts of its B forces, the terms of the velocities known then, are one
+        matrix-matrix product that reads the weights once; each step adds its *near*
+        part, the b velocities that came since (an (n, b n) product).  The same sum,
+        grouped differently.  Blocks start only after B steps without a restored state
+        (an iterative scheme restores every step: one product per step then).
+        None: not in a block (the caller takes the one product)."""
+        n, B = self.n, BLOCK_STEPS
+        blk = self._block
+        if blk is not None:
+            b = self._count - blk[0]
+            if 0 < b < B:
+                np.matmul(Wm[:, (C - b) * n:], window[C - b:].reshape(-1), out=out)
+                out += blk[1][b]
+                np.negative(out, out=out)
+                return out
+        if self._count < B:
+            return None
+        # far parts of the forces of steps count .. count + B - 1: row b is the window
+        # shifted by b (its oldest b velocities dropped, b zero blocks at the new end)
+        X = self._X
+        if X is None or X.shape != (B, C * n):
+            X = self._X = np.zeros((B, C * n))
+        flat = window.reshape(-1)
+        for b in range(B):
+            X[b, :(C - b) * n] = flat[b * n:]
+            X[b, (C - b) * n:] = 0.0
+        far = X @ Wm.T                                         # (B, n)
+        self._block = (self._count, far)
+        np.negative(far[0], out=out)
+        return out
+
+    def _fill_ring(self, dt, C):
+        """The ring of the fast path from the history (its last C intervals of step dt)."""
+        rows = self._V[max(self._start, self._end - C):self._end]
+        r = rows.shape[0]
+        ring = np.zeros((2 * C, self.n))
+        ring[C - r:C] = rows
+        ring[2 * C - r:] = rows
+        self._ring, self._ring_dt, self._ring_pos = ring, dt, 0
+        self._block = None
 
     def _kc(self, tau):
         """Kc at tau (any shape), exact for piecewise-linear K."""
@@ -174,7 +282,7 @@ class RadiationMemory:
         cached = self._wmat_cache.get(dt)
         if cached is None or cached.shape[1] < m * self.n:
             self._constant_weights(dt, m)
-            W = self._weights_cache[dt]
+            W = self._weights_cache.pop(dt)      # kept once, in this layout (memory)
             M = W.shape[0]
             cached = np.ascontiguousarray(W[::-1].transpose(1, 0, 2)).reshape(self.n, M * self.n)
             if len(self._wmat_cache) > 4:
@@ -192,18 +300,38 @@ class RadiationMemory:
         m = self._end - self._start
         if m == 0:
             return np.zeros(self.n)
+        if self._run <= self._start:
+            # one step size over the whole history: one (n, C n) @ (C n,) BLAS product on
+            # the ring's chronological window of the last C velocities (zeros before the
+            # first interval; the intervals dropped beyond the memory time have zero
+            # weight), into a preallocated vector
+            dt = float(self._D[self._start])
+            Wdt, Wm = self._wm
+            if Wdt != dt or Wm is None or Wm.shape[1] < m * self.n:
+                Wm = self._weight_matrix(dt, m)
+                self._wm = (dt, Wm)
+            if Wm is not None:
+                if self._ring_dt != dt or self._ring.shape[0] != 2 * Wm.shape[1] // self.n:
+                    self._fill_ring(dt, Wm.shape[1] // self.n)
+                C = self._ring.shape[0] // 2
+                pos = self._ring_pos
+                out = self._buf
+                window = self._ring[pos:pos + C]
+                if self.n >= BLOCK_MIN_DOFS:
+                    done = self._blocked(Wm, window, C, out)
+                    if done is not None:
+                        return done
+                np.dot(Wm, window.reshape(-1), out=out)
+                np.negative(out, out=out)
+                return out
         V = self._V[self._start:self._end][::-1]          # most recent first
         D = self._D[self._start:self._end][::-1]
         if np.ptp(D) <= 1e-12 * D[0]:
             dt = float(D[0])
-            if self.n * self.n * m <= _GEMV_MAX:
-                # one (n, m n) @ (m n,) product on the chronological history (a view):
-                # small enough to stay single-threaded in BLAS, 5-10 times faster than
-                # the batched einsum for the modal basis
-                Wm = self._weight_matrix(dt, m)
-                if Wm is not None:
-                    Vc = self._V[self._start:self._end]
-                    return -(Wm[:, Wm.shape[1] - m * self.n:] @ Vc.reshape(-1))
+            Wm = self._weight_matrix(dt, m)
+            if Wm is not None:
+                Vc = self._V[self._start:self._end]
+                return -(Wm[:, Wm.shape[1] - m * self.n:] @ Vc.reshape(-1))
             W = self._constant_weights(dt, m)
         else:
             edges = np.concatenate([[0.0], np.cumsum(D)])
@@ -265,8 +393,10 @@ class HydroModel:
                 raise RadiationError(f"memory_time = {memory_time} s exceeds the IRF length "
                                      f"{c.irf_duration} s")
             self.memory = StateSpaceRadiation.from_coefficients(c, memory_time)
+            self._error = StateSpaceError
         else:
             self.memory = RadiationMemory.from_coefficients(c, memory_time)
+            self._error = RadiationError
         self.excitation = None if wave is None else ExcitationForce(c, wave)
         self.wave = wave
         self.hydro_side = bool(hydro_side)
@@ -292,7 +422,8 @@ class HydroModel:
         self._a = np.array(state["a"], dtype=float, copy=True)
 
     def _vec(self, name, x):
-        x = np.asarray(x, dtype=float).reshape(-1)
+        if not (type(x) is np.ndarray and x.ndim == 1 and x.dtype == np.float64):
+            x = np.asarray(x, dtype=float).reshape(-1)
         if x.size != self.n:
             raise RadiationError(f"{name} has {x.size} entries; the model has {self.n} dofs")
         return x
@@ -307,16 +438,19 @@ class HydroModel:
             self._w = self._vec("w", w)
         if a is not None:
             self._a = self._vec("a", a)
-        self.memory.step(self._vec("v", v), dt)
-        self.time += float(dt)
+        v, dt = check_step_input(self._vec("v", v), dt, self.n, self._error)
+        self.memory.advance(v, dt)
+        self.time += dt
         return self.outputs()
 
     def outputs(self) -> dict:
         """F, F_exc, F_rad (n,), eta (m at midship) and time at the current time."""
-        F_exc = np.zeros(self.n) if self.excitation is None else self.excitation(self.time)
+        if self.excitation is None:
+            F_exc, eta = np.zeros(self.n), 0.0
+        else:                  # the wave sum once for the force and the elevation
+            F_exc, eta = self.excitation.with_elevation(self.time)
         F_rad = self.memory.force()
         if self.hydro_side:
             F_rad = F_rad - self.A_inf @ self._a - self.C @ self._w
-        eta = 0.0 if self.wave is None else self.wave.elevation(self.time)
         return {"time": self.time, "F": F_exc + F_rad, "F_exc": F_exc, "F_rad": F_rad,
                 "eta": eta}

@@ -83,11 +83,15 @@ ORDERS = (8, 12, 16, 20, 24, 32, 40, 48, 56, 64, 80, 96, 112, 128, 160, 192, 224
 
 
 def check_step_input(v, dt, n: int, error=ValueError):
-    """The held velocity (n,) and the step of a radiation-model step, checked."""
-    v = np.asarray(v, dtype=float).reshape(-1)
+    """The held velocity (n,) and the step of a radiation-model step, checked.
+
+    The finiteness test is one sum (a non-finite entry makes it non-finite; only then,
+    or on an overflow of a sum near the largest double, are the entries looked at)."""
+    if not (type(v) is np.ndarray and v.ndim == 1 and v.dtype == np.float64):
+        v = np.asarray(v, dtype=float).reshape(-1)
     if v.size != n:
         raise error(f"velocity has {v.size} entries; the model has {n} dofs")
-    if not np.all(np.isfinite(v)):
+    if not math.isfinite(np.add.reduce(v)) and not np.all(np.isfinite(v)):
         raise error(f"velocity holds NaN or inf: {v}")
     dt = float(dt)
     if not (dt > 0 and math.isfinite(dt)):
@@ -436,6 +440,14 @@ class StateSpaceRadiation:
         self.x = np.zeros(self.order)
         self.elapsed = 0.0
         self._force = np.zeros(self.n)
+        self._buffers()
+
+    def _buffers(self):
+        """Work arrays of :meth:`step` (a step allocates nothing but its returned copy)."""
+        r = self.order
+        self._xn = np.zeros(r)              # the new state, swapped with x after the step
+        self._t = np.zeros(max(r - 1, 0))   # band products
+        self._g = np.zeros(r)               # Gamma v
 
     def get_state(self) -> dict:
         return {"x": self.x.copy(), "elapsed": self.elapsed}
@@ -448,24 +460,39 @@ class StateSpaceRadiation:
         self.x = x
         self.elapsed = float(state["elapsed"])
         self._force = -(self.C @ self.x)
+        self._buffers()
 
     # --- stepping ------------------------------------------------------------
     def step(self, v, dt: float) -> np.ndarray:
         """Advance dt with the velocity v held; return F_mem at the end of the step."""
         v, dt = check_step_input(v, dt, self.n, StateSpaceError)
-        Phi, Gam = self.discretise(dt)
+        self.advance(v, dt)
+        return self._force.copy()
+
+    def advance(self, v, dt: float) -> None:
+        """:meth:`step` without the checks and the returned copy (v: float (n,), dt > 0):
+        the same arithmetic, in place."""
+        D = self._disc.get(dt)
+        if D is None:
+            D = self.discretise(dt)
+        Phi, Gam = D
+        x, xn = self.x, self._xn
         if isinstance(Phi, tuple):          # block-diagonal: three bands
             d0, up, lo = Phi
-            x = d0 * self.x
-            x[:-1] += up * self.x[1:]
-            x[1:] += lo * self.x[:-1]
+            t = self._t
+            np.multiply(d0, x, out=xn)
+            np.multiply(up, x[1:], out=t)
+            xn[:-1] += t
+            np.multiply(lo, x[:-1], out=t)
+            xn[1:] += t
         else:
-            x = Phi @ self.x
-        x += Gam @ v
-        self.x = x
+            np.dot(Phi, x, out=xn)
+        np.dot(Gam, v, out=self._g)
+        xn += self._g
+        self.x, self._xn = xn, x
         self.elapsed += dt
-        self._force = -(self.C @ x)
-        return self._force.copy()
+        np.dot(self.C, xn, out=self._force)
+        np.negative(self._force, out=self._force)
 
     def force(self) -> np.ndarray:
         return self._force.copy()

@@ -104,6 +104,8 @@ class WaveField:
             raise WaveError("wave amplitudes must be finite and >= 0 m")
         self.heading = float(self.heading)
         self.ramp_time = _positive("ramp_time", self.ramp_time, allow_zero=True)
+        self._cs = None            # work array of sum_at
+        self._eta_ri = None        # real coefficients of the elevation (sum_at)
 
     @property
     def n_components(self) -> int:
@@ -112,17 +114,45 @@ class WaveField:
     def ramp(self, t):
         return ramp(t, self.ramp_time)
 
+    def _ramp_at(self, tt: float) -> float:
+        """r(t) for one time (the formula of :func:`ramp`, in floats)."""
+        if self.ramp_time <= 0:
+            return 1.0 if tt >= 0 else 0.0
+        return 0.5 * (1 - math.cos(math.pi * min(max(tt / self.ramp_time, 0.0), 1.0)))
+
+    def _phasors(self, tt: float, out: np.ndarray) -> np.ndarray:
+        """[cos(omega_k t + phase_k), sin(omega_k t + phase_k)] (2 n_c,) into ``out``."""
+        nc = self.omegas.size
+        if nc == 1:
+            theta = float(self.omegas[0]) * tt + float(self.phases[0])
+            out[0] = math.cos(theta)
+            out[1] = math.sin(theta)
+        else:
+            theta = out[nc:]                  # scratch, overwritten by the sines
+            np.multiply(self.omegas, tt, out=theta)
+            theta += self.phases
+            np.cos(theta, out=out[:nc])
+            np.sin(theta, out=theta)
+        return out
+
+    def sum_at(self, tt: float, coef_ri: np.ndarray) -> np.ndarray:
+        """r(t) Re{ sum_k coef_k e^{-i (omega_k t + phase_k)} } at one time t, with
+        ``coef_ri`` = [Re coef; Im coef] (2 n_c, m) (:func:`real_coefficients`): one
+        real matrix-vector product on the cosines and sines, (m,)."""
+        cs = self._cs
+        if cs is None:
+            cs = self._cs = np.empty(2 * self.omegas.size)
+        self._phasors(float(tt), cs)
+        val = cs @ coef_ri
+        val *= self._ramp_at(float(tt))
+        return val
+
     def _sum(self, t, coef):
         """r(t) Re{ sum_k coef_k e^{-i (omega_k t + phase_k)} } for t (n_t,) and coef (n_c, ...)."""
         if np.ndim(t) == 0:        # one time (the FMU's step): the same sums, less overhead
-            tt = float(t)
-            if self.ramp_time <= 0:
-                r = 1.0 if tt >= 0 else 0.0
-            else:
-                r = 0.5 * (1 - math.cos(math.pi * min(max(tt / self.ramp_time, 0.0), 1.0)))
-            e = np.exp(-1j * (self.omegas * tt + self.phases))
-            val = np.real(e @ coef.reshape(coef.shape[0], -1)).reshape((1,) + coef.shape[1:])
-            return val * r
+            flat = coef.reshape(coef.shape[0], -1)
+            return self.sum_at(float(t), real_coefficients(flat)).reshape(
+                (1,) + coef.shape[1:])
         t = np.atleast_1d(np.asarray(t, dtype=float))
         out = np.empty((t.size,) + coef.shape[1:])
         flat = coef.reshape(coef.shape[0], -1)
@@ -135,9 +165,18 @@ class WaveField:
 
     def elevation(self, t):
         """eta at midship (m), ramped; scalar t gives a float."""
-        scalar = np.ndim(t) == 0
-        eta = self._sum(t, self.amplitudes.astype(complex))
-        return float(eta[0]) if scalar else eta
+        if np.ndim(t) == 0:
+            if self._eta_ri is None:
+                self._eta_ri = real_coefficients(self.amplitudes[:, None].astype(complex))
+            return float(self.sum_at(float(t), self._eta_ri)[0])
+        return self._sum(t, self.amplitudes.astype(complex))
+
+
+def real_coefficients(coef) -> np.ndarray:
+    """[Re coef; Im coef] (2 n_c, m) of complex coefficients (n_c, m), for
+    :meth:`WaveField.sum_at`: Re{c e^{-i theta}} = Re c cos theta + Im c sin theta."""
+    coef = np.asarray(coef, dtype=complex)
+    return np.ascontiguousarray(np.concatenate([coef.real, coef.imag], axis=0))
 
 
 def regular_wave(amplitude: float, omega: float, heading: float = math.pi, phase: float = 0.0,
@@ -290,10 +329,18 @@ class ExcitationForce:
                            + 1j * np.interp(wave.omegas, w, Xh[:, i].imag)
                            for i in range(Xh.shape[1])], axis=1)          # (n_comp, n_dof)
         self._coef = wave.amplitudes[:, None] * self.X
+        # one time: F_exc and the elevation from one sum, [Re; Im] of [a X | a]
+        self._with_eta = real_coefficients(np.concatenate(
+            [self._coef, wave.amplitudes[:, None].astype(complex)], axis=1))
 
     @property
     def n_dof(self) -> int:
         return len(self.dofs)
+
+    def with_elevation(self, t: float):
+        """(F_exc (n_dof,), eta) at one time t: the wave sum evaluated once for both."""
+        val = self.wave.sum_at(t, self._with_eta)
+        return val[:-1], float(val[-1])
 
     def __call__(self, t):
         """F_exc at t: shape (n_dof,) for a scalar t, (len(t), n_dof) for an array."""

@@ -28,6 +28,7 @@ Frequency responses use exp(-i omega t) like Capytaine: v = -i omega w.
 from __future__ import annotations
 
 import logging
+import math
 
 import numpy as np
 import scipy.linalg as sla
@@ -77,10 +78,12 @@ class StructureModel:
 
     # --- time domain ---------------------------------------------------------
     def check_force(self, F):
-        F = np.asarray(F, dtype=float)
-        if F.shape != (self.n_dof,):
+        if not (type(F) is np.ndarray and F.dtype == np.float64):
+            F = np.asarray(F, dtype=float)
+        if F.ndim != 1 or F.shape[0] != self.n_dof:
             raise ValueError(f"force vector has shape {F.shape}, expected ({self.n_dof},)")
-        if not np.all(np.isfinite(F)):
+        # one sum: non-finite if an entry is (the entries are looked at only then)
+        if not math.isfinite(np.add.reduce(F)) and not np.all(np.isfinite(F)):
             i = int(np.argmax(~np.isfinite(F)))
             raise ValueError(f"input F[{i + 1}] = {F[i]} is not finite")
         return F
@@ -175,8 +178,10 @@ class ModalStructure(StructureModel):
         MP = self.M_total @ psi
         self.C = MP @ np.diag(2 * self.wet_zeta * self.wet_omega) @ MP.T
         self.stepper = DuhamelStepper(self.wet_omega, self.wet_zeta)
+        self._ops = None
         self.set_sections(x_sections)
-        self._p = np.zeros(n)
+        self._slots = self.stepper.load_slots()    # where the step's loads p_n, p_n+1 go
+        self._p = self._slots[1]                   # the load now acting (p_n+1 of a step)
 
     def set_sections(self, x_sections):
         xs = self._check_sections(x_sections)
@@ -187,6 +192,31 @@ class ModalStructure(StructureModel):
                - self.beam.EI(np.maximum(xs - d, self.beam.x_aft))) / (2 * d)
         self._Mq = (ei[:, None] * self.modes(xs, 2).T)
         self._Vq = ei[:, None] * self.modes(xs, 3).T + dei[:, None] * self.modes(xs, 2).T
+        self._ops = None
+
+    def _fused(self):
+        """The step's and the outputs' operators, built once (and after set_sections).
+
+        ``PT`` (n_modes, n_dof) maps interface forces to wet-mode loads; ``O`` maps the
+        stepper's [eta, eta', p_n, p_n+1] to all outputs [v, w, a, M, V, q] in one product."""
+        if self._ops is None:
+            n, d, ns = self.psi.shape[0], self.n_dof, self.x_sections.size
+            psi, Tpsi = self.psi, self.T @ self.psi
+            st = self.stepper
+            O = np.zeros((3 * d + 2 * ns + n, 4 * n))
+            O[0:d, n:2 * n] = Tpsi                                   # v = T psi eta'
+            O[d:2 * d, 0:n] = Tpsi                                   # w = T psi eta
+            O[2 * d:3 * d, 0:n] = -Tpsi * st._stiff                  # a = T psi eta''
+            O[2 * d:3 * d, n:2 * n] = -Tpsi * st._damp
+            O[2 * d:3 * d, 3 * n:] = Tpsi
+            O[3 * d:3 * d + ns, 0:n] = self._Mq @ psi                # M = EI w''
+            O[3 * d + ns:3 * d + 2 * ns, 0:n] = self._Vq @ psi       # V
+            O[3 * d + 2 * ns:, 0:n] = psi                            # q
+            cuts = np.cumsum([0, d, d, d, ns, ns, n])
+            names = ("v", "w", "a", "M", "V", "q")
+            self._ops = (np.ascontiguousarray(psi.T @ self.T.T), O,
+                         [(k, slice(cuts[i], cuts[i + 1])) for i, k in enumerate(names)])
+        return self._ops
 
     def section_loads(self, q, qd=None, qdd=None, F_total=None):
         """Deformation method: M = EI w'', V = EI w''' + EI' w''."""
@@ -205,14 +235,18 @@ class ModalStructure(StructureModel):
 
     def step(self, F, h, F_end=None):
         """Advance h; F held over the step (or ramped to F_end)."""
-        p0 = self.psi.T @ (self.T.T @ self.check_force(F))
-        p1 = p0 if F_end is None else self.psi.T @ (self.T.T @ self.check_force(F_end))
-        self.stepper.step(p0, p1, h)
-        self._p = p1
+        PT = self._fused()[0]
+        p0, p1 = self._slots
+        np.dot(PT, self.check_force(F), out=p0)
+        if F_end is None:
+            p1[:] = p0
+        else:
+            np.dot(PT, self.check_force(F_end), out=p1)
+        self.stepper.advance(h)
 
     def set_force(self, F):
         """Load now acting (for the acceleration output before a step)."""
-        self._p = self.psi.T @ (self.T.T @ self.check_force(F))
+        np.dot(self._fused()[0], self.check_force(F), out=self._p)
 
     def state_vectors(self):
         s = self.stepper
@@ -241,16 +275,18 @@ class ModalStructure(StructureModel):
         self.set_initial(q, qd)
 
     def outputs(self):
-        q, qd, qdd = self.state_vectors()
-        M, V = self.section_loads(q)
-        return dict(v=self.T @ qd, w=self.T @ q, a=self.T @ qdd, M=M, V=V, q=q)
+        """v, w, a, M, V, q now: one product of the fused operator on the state and load
+        (views of one new array)."""
+        _, O, cuts = self._fused()
+        y = O @ self.stepper._x
+        return {k: y[c] for k, c in cuts}
 
     def get_state(self):
         return (self.stepper.get_state(), self._p.copy())
 
     def set_state(self, state):
         self.stepper.set_state(state[0])
-        self._p = state[1].copy()
+        self._p[:] = state[1]
 
 
 class FEStructure(StructureModel):
@@ -299,17 +335,31 @@ class FEStructure(StructureModel):
         omega = np.sqrt(np.maximum(lam, 0.0))
         rigid_share = np.einsum("ij,ij->j", psi, (fe.M - M_el) @ psi)
         rigid = _rigid_like(psi, rigid_share)
+        # the rigid-body share of each mode's structural mass (psi is M_total-normalised:
+        # with an added mass 50 times the structure's, the rigid-like wet modes of the plate
+        # have an absolute share of 1/50, below that of a rotation-dominated mode near
+        # 3000 rad/s, which was taken for rigid); where this picks other modes than the
+        # absolute share did before (never for paper_barge or issc_6750teu), it is used
+        fraction = rigid_share / np.maximum(np.einsum("ij,ij->j", psi, fe.M @ psi), 1e-300)
+        rigid_f = _rigid_like(psi, fraction)
+        if set(rigid_f.tolist()) != set(rigid.tolist()):
+            rigid = rigid_f
         elastic = [j for j in range(len(omega)) if j not in set(rigid)][:2]
         self.wet_omega = omega
         self.rayleigh_modes = omega[elastic]
-        if self.damping_ratio > 0:
-            A = np.array([[psi[:, j] @ M_el @ psi[:, j], psi[:, j] @ fe.K @ psi[:, j]]
-                          for j in elastic])
-            rhs = 2 * self.damping_ratio * omega[elastic]
-            self.a0, self.a1 = np.linalg.solve(A, rhs)
-        else:
-            self.a0 = self.a1 = 0.0
+        self.a0, self.a1, self.rayleigh_fit = rayleigh_fit(psi, omega, elastic, M_el, fe.K,
+                                                           self.damping_ratio)
         self.C = self.a0 * M_el + self.a1 * fe.K
+        # achieved ratios of every wet mode (psi is M_total-normalised; the diagonal of
+        # psi' C psi, exact where C is diagonal in the wet modes)
+        self.wet_zeta = np.einsum("ij,ij->j", psi, self.C @ psi) / (
+            2 * np.where(omega > 0, omega, np.inf))
+        self.wet_rigid = np.asarray(rigid)
+        if self.rayleigh_fit != "exact":
+            LOG.info("FE Rayleigh damping: the exact fit to wet modes %s gives a negative "
+                     "coefficient; non-negative fit a0 = %.4g 1/s, a1 = %.4g s: ratios %s",
+                     [int(j) + 1 for j in elastic], self.a0, self.a1,
+                     np.round(self.wet_zeta[elastic], 5).tolist())
         self.newmark = NewmarkStepper(self.M_total, self.C, self.K_total, newmark_alpha,
                                       newmark_delta)
         self._F = np.zeros(fe.n_nodes)
@@ -358,6 +408,7 @@ class FEStructure(StructureModel):
             self._Va[s], self._Ma[s] = -(wq * m) @ Nq, -(wq * m * arm) @ Nq
         self._Vv = self.a0 * self._Va @ self._P_el
         self._Mv = self.a0 * self._Ma @ self._P_el
+        self._ops = None
 
     def section_loads(self, q, qd, qdd, F_total):
         """Free-body equilibrium aft of each section (see module docstring).
@@ -382,10 +433,22 @@ class FEStructure(StructureModel):
         nm.a[:] = 0.0
         self._F = np.zeros(self.fe.n_nodes)
 
+    def _fused(self):
+        """The w-dofs (T^T F is a scatter, T x a gather) and two work vectors (n_dof),
+        built once."""
+        if getattr(self, "_ops", None) is None:
+            nd = self.fe.n_dof
+            self._ops = (np.asarray(self.fe.w_dofs, dtype=np.intp), np.zeros(nd),
+                         np.zeros(nd))
+        return self._ops
+
     def step(self, F, h, F_end=None):
+        w_dofs, F0q, F1q = self._fused()
         F = self.check_force(F)
         F1 = F if F_end is None else self.check_force(F_end)
-        self.newmark.step(self.T.T @ F, self.T.T @ F1, h)
+        F0q[w_dofs] = F                     # T^T F: the forces on the w-dofs
+        F1q[w_dofs] = F1
+        self.newmark.step(F0q, F1q, h)
         self._F = F1
 
     def set_force(self, F):
@@ -402,9 +465,19 @@ class FEStructure(StructureModel):
         return nm.d, nm.v, nm.a
 
     def outputs(self):
+        """v, w, a, M, V, q now (T x as a gather of the w-dofs: the same numbers)."""
+        w_dofs = self._fused()[0]
         d, v, a = self.state_vectors()
-        M, V = self.section_loads(d, v, a, self._F)
-        return dict(v=self.T @ v, w=self.T @ d, a=self.T @ a, M=M, V=V, q=self.modal_amplitudes())
+        aw = a[w_dofs]
+        M, V = self._section_loads_w(d, v, a, aw, self._F)
+        return dict(v=v[w_dofs], w=d[w_dofs], a=aw, M=M, V=V, q=self.modal_amplitudes())
+
+    def _section_loads_w(self, q, qd, qdd, qdd_w, F_total):
+        """:meth:`section_loads` with T qdd given (the same arithmetic)."""
+        F_all = F_total - self.added_mass_inf @ qdd_w
+        M = self._MF @ F_all + self._Md @ q + self._Ma @ qdd + self._Mv @ qd
+        V = self._VF @ F_all + self._Vd @ q + self._Va @ qdd + self._Vv @ qd
+        return M, V
 
     def _dry_modes(self):
         if self._dry is None:
@@ -437,6 +510,29 @@ class FEStructure(StructureModel):
     def set_state(self, state):
         self.newmark.set_state(state[0])
         self._F = state[1].copy()
+
+
+def rayleigh_fit(psi, omega, elastic, M_el, K, zeta):
+    """Coefficients (a0, a1, how) of C = a0 M_el + a1 K giving the wet modes ``elastic``
+    (columns of the M_total-normalised ``psi``, frequencies ``omega``) the ratio ``zeta``.
+
+    The exact 2 x 2 solve where both coefficients come out >= 0 ("exact": every case
+    before, e.g. paper_barge, unchanged).  Otherwise, with a large added mass (the
+    0.5 m plate: a0 = 13.2 1/s, a1 = -7.83 s, i.e. wet-mode ratios down to -50 and a
+    diverging co-simulation), the non-negative least-squares fit of the relative
+    ratios ("nnls"): no mode can get negative damping (M_el and K are positive
+    semi-definite), the fitted modes get ratios near zeta.
+    """
+    if zeta <= 0:
+        return 0.0, 0.0, "exact"
+    A = np.array([[psi[:, j] @ M_el @ psi[:, j], psi[:, j] @ K @ psi[:, j]] for j in elastic])
+    rhs = 2 * zeta * omega[elastic]
+    a0, a1 = np.linalg.solve(A, rhs)
+    if a0 >= 0 and a1 >= 0:
+        return float(a0), float(a1), "exact"
+    from scipy.optimize import nnls
+    (a0, a1), _ = nnls(A / rhs[:, None], np.ones(len(elastic)))
+    return float(a0), float(a1), "nnls"
 
 
 def _hermite_matrix(fe: BeamFE, x) -> np.ndarray:

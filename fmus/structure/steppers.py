@@ -46,14 +46,42 @@ def duhamel_coefficients(omega, zeta, h):
 
 
 class DuhamelStepper:
-    """Steps a set of decoupled damped modes exactly for piecewise-linear load."""
+    """Steps a set of decoupled damped modes exactly for piecewise-linear load.
+
+    The state [eta, eta'] is one vector ``s`` (``eta`` and ``eta_dot`` are views of
+    it); a step is one matrix-vector product on [eta, eta', p_n, p_n+1]
+    (:meth:`matrix`: the per-mode recurrence of :func:`duhamel_coefficients` laid out
+    block by block), into preallocated arrays.
+    """
 
     def __init__(self, omega, zeta):
         self.omega = np.asarray(omega, dtype=float)
         self.zeta = np.asarray(zeta, dtype=float) * np.ones_like(self.omega)
+        n = self.omega.size
         self._cache = {}
-        self.eta = np.zeros_like(self.omega)
-        self.eta_dot = np.zeros_like(self.omega)
+        self._mats = {}
+        self._x = np.zeros(4 * n)          # [eta, eta', p0, p1]: the step's input
+        self.s = self._x[:2 * n]            # the state [eta, eta'] (a view)
+        self._sn = np.zeros(2 * n)
+        self._acc = np.zeros(n)
+        self._damp = 2 * self.zeta * self.omega
+        self._stiff = self.omega ** 2
+
+    @property
+    def eta(self):
+        return self.s[:self.omega.size]
+
+    @eta.setter
+    def eta(self, value):
+        self.s[:self.omega.size] = value
+
+    @property
+    def eta_dot(self):
+        return self.s[self.omega.size:]
+
+    @eta_dot.setter
+    def eta_dot(self, value):
+        self.s[self.omega.size:] = value
 
     def coefficients(self, h):
         key = round(h, 12)
@@ -63,21 +91,54 @@ class DuhamelStepper:
             self._cache[key] = duhamel_coefficients(self.omega, self.zeta, h)
         return self._cache[key]
 
-    def step(self, p0, p1, h):
-        Phi, G0, G1 = self.coefficients(h)
-        eta = Phi[:, 0, 0] * self.eta + Phi[:, 0, 1] * self.eta_dot + G0[:, 0] * p0 + G1[:, 0] * p1
-        eta_dot = (Phi[:, 1, 0] * self.eta + Phi[:, 1, 1] * self.eta_dot + G0[:, 1] * p0
-                   + G1[:, 1] * p1)
-        self.eta, self.eta_dot = eta, eta_dot
+    def matrix(self, h):
+        """S (2n, 4n) with [eta, eta']_n+1 = S [eta, eta', p_n, p_n+1] (cached per step)."""
+        S = self._mats.get(h)
+        if S is None:
+            Phi, G0, G1 = self.coefficients(h)
+            n = self.omega.size
+            S = np.zeros((2 * n, 4 * n))
+            k = np.arange(n)
+            for r in range(2):
+                S[r * n + k, k] = Phi[:, r, 0]
+                S[r * n + k, n + k] = Phi[:, r, 1]
+                S[r * n + k, 2 * n + k] = G0[:, r]
+                S[r * n + k, 3 * n + k] = G1[:, r]
+            if len(self._mats) > 8:
+                self._mats.clear()
+            self._mats[h] = S
+        return S
 
-    def acceleration(self, p):
-        return p - 2 * self.zeta * self.omega * self.eta_dot - self.omega ** 2 * self.eta
+    def step(self, p0, p1, h):
+        n = self.omega.size
+        x = self._x
+        x[2 * n:3 * n] = p0
+        x[3 * n:] = p1
+        self.advance(h)
+
+    def advance(self, h):
+        """One step on the loads already in place (``load_slots``), in place."""
+        np.dot(self.matrix(h), self._x, out=self._sn)
+        self.s[:] = self._sn
+
+    def load_slots(self):
+        """Views (p0, p1) of the step's input where the loads of the next step go."""
+        n = self.omega.size
+        return self._x[2 * n:3 * n], self._x[3 * n:]
+
+    def acceleration(self, p, out=None):
+        if out is None:
+            return p - self._damp * self.eta_dot - self._stiff * self.eta
+        np.multiply(self._damp, self.eta_dot, out=out)
+        np.subtract(p, out, out=out)
+        out -= self._stiff * self.eta
+        return out
 
     def get_state(self):
         return (self.eta.copy(), self.eta_dot.copy())
 
     def set_state(self, state):
-        self.eta, self.eta_dot = state[0].copy(), state[1].copy()
+        self.eta, self.eta_dot = state[0], state[1]
 
 
 class NewmarkStepper:
@@ -102,11 +163,39 @@ class NewmarkStepper:
         self.M, self.C, self.K = M, C, K
         self.alpha, self.delta = float(alpha), float(delta)
         n = M.shape[0]
-        self.d = np.zeros(n)
-        self.v = np.zeros(n)
-        self.a = np.zeros(n)
+        self._x = np.zeros(3 * n)            # the state [d, v, a]; d, v, a are views
         self._M_lu = sla.cho_factor(M)
         self._cache = {}
+        # the LAPACK solvers behind cho_solve / lu_solve, called directly (same results,
+        # without the wrappers' per-call checks)
+        self._potrs, self._getrs = sla.get_lapack_funcs(("potrs", "getrs"), (M,))
+        self._b = [np.zeros(n) for _ in range(6)]               # work vectors of a step
+
+    @property
+    def d(self):
+        return self._x[:self._x.size // 3]
+
+    @d.setter
+    def d(self, value):
+        self._x[:self._x.size // 3] = value
+
+    @property
+    def v(self):
+        n = self._x.size // 3
+        return self._x[n:2 * n]
+
+    @v.setter
+    def v(self, value):
+        n = self._x.size // 3
+        self._x[n:2 * n] = value
+
+    @property
+    def a(self):
+        return self._x[2 * (self._x.size // 3):]
+
+    @a.setter
+    def a(self, value):
+        self._x[2 * (self._x.size // 3):] = value
 
     def _effective(self, h):
         key = round(h, 12)
@@ -118,30 +207,63 @@ class NewmarkStepper:
             self._cache[key] = sla.lu_factor(Keff)
         return self._cache[key]
 
-    def consistent_acceleration(self, F):
+    def consistent_acceleration(self, F, out=None):
         """a = M^-1 (F - C v - K d): the acceleration that goes with load F now."""
-        return sla.cho_solve(self._M_lu, F - self.C @ self.v - self.K @ self.d)
+        t = self._b[5]
+        r = np.dot(self.C, self.v, out=t)
+        r = np.subtract(F, r, out=np.empty_like(t) if out is None else out)
+        r -= np.dot(self.K, self.d, out=t)
+        c, lower = self._M_lu
+        x, info = self._potrs(c, r, lower=lower, overwrite_b=True)
+        if info != 0:
+            raise ValueError(f"illegal value in {-info}th argument of internal potrs")
+        return x
 
     def step(self, F0, F1, h):
         """Advance one step; the load goes linearly from F0 (start) to F1 (end).
 
         The start acceleration is made consistent with F0 first, so a load
         that jumps at a communication point (zero-order hold) is integrated
-        without lag.
+        without lag.  (The arithmetic of eqs. 12-14 term by term, into work vectors,
+        with the LAPACK solves behind ``cho_solve`` / ``lu_solve`` called directly.)
         """
         al, de = self.alpha, self.delta
-        a0 = self.consistent_acceleration(F0)
-        d0, v0 = self.d, self.v
-        rhs = (F1 + self.M @ (d0 / (al * h * h) + v0 / (al * h) + (0.5 / al - 1) * a0)
-               + self.C @ (de / (al * h) * d0 + (de / al - 1) * v0
-                           + 0.5 * h * (de / al - 2) * a0))
-        d1 = sla.lu_solve(self._effective(h), rhs)
-        a1 = (d1 - d0) / (al * h * h) - v0 / (al * h) - (0.5 / al - 1) * a0
-        v1 = v0 + h * ((1 - de) * a0 + de * a1)
-        self.d, self.v, self.a = d1, v1, a1
+        n = self._x.size // 3
+        x = self._x
+        d0, v0, a0 = x[:n], x[n:2 * n], x[2 * n:]
+        b1, b2, b3, b4, t, _ = self._b
+        a = self.consistent_acceleration(F0, out=b4)
+        if a is not a0:
+            a0[:] = a
+        # rhs = F1 + M (d0 / (al h^2) + v0 / (al h) + (0.5 / al - 1) a0)
+        #          + C (de / (al h) d0 + (de / al - 1) v0 + 0.5 h (de / al - 2) a0)
+        np.divide(d0, al * h * h, out=b1)
+        b1 += np.divide(v0, al * h, out=t)
+        b1 += np.multiply(a0, 0.5 / al - 1, out=t)
+        np.multiply(d0, de / (al * h), out=b2)
+        b2 += np.multiply(v0, de / al - 1, out=t)
+        b2 += np.multiply(a0, 0.5 * h * (de / al - 2), out=t)
+        rhs = np.add(F1, np.dot(self.M, b1, out=b3), out=b4)
+        rhs += np.dot(self.C, b2, out=t)
+        lu, piv = self._effective(h)
+        d1, info = self._getrs(lu, piv, rhs, trans=0, overwrite_b=True)
+        if info != 0:
+            raise ValueError(f"illegal value in {-info}th argument of internal getrs")
+        # a1 = (d1 - d0) / (al h^2) - v0 / (al h) - (0.5 / al - 1) a0
+        a1 = np.subtract(d1, d0, out=b1)
+        a1 /= al * h * h
+        a1 -= np.divide(v0, al * h, out=t)
+        a1 -= np.multiply(a0, 0.5 / al - 1, out=t)
+        # v1 = v0 + h ((1 - de) a0 + de a1)
+        np.multiply(a0, 1 - de, out=t)
+        t += np.multiply(a1, de, out=b2)
+        t *= h
+        v0 += t
+        d0[:] = d1
+        a0[:] = a1
 
     def get_state(self):
         return (self.d.copy(), self.v.copy(), self.a.copy())
 
     def set_state(self, state):
-        self.d, self.v, self.a = (s.copy() for s in state)
+        self.d, self.v, self.a = state

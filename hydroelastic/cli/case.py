@@ -39,9 +39,49 @@ def cmd_modes(args) -> int:
                          omega_fem=wf, f_fem=wf / (2 * math.pi), rel_diff=rel))
         print(f"{k + 1:>4} {wm:14.5f} {wm / (2 * math.pi):9.4f} {wf:12.5f} "
               f"{wf / (2 * math.pi):9.4f} {rel:10.2e}")
+    _wet_modes(case, n, rows)
     if args.out:
         print(f"wrote {write_csv(out_file(args.out, '.csv'), rows)}")
     return 0
+
+
+def _wet_modes(case, n: int, rows: list) -> None:
+    """The elastic wet modes of both structures (with the A_inf of the case's stored
+    databases) and the damping ratios they get: the modal structure's ratio exactly,
+    the FE structure's Rayleigh fit (non-negative coefficients) what it achieves."""
+    import numpy as np
+
+    from ..hydrodynamics.database import DatabaseError, load_database
+    from ..structure import structure_from_case
+    wet, notes = {}, []
+    for kind, basis in (("modal", "modal"), ("fem", "stations")):
+        A, src = None, "no stored database: A_inf = 0 (dry, with hydrostatics)"
+        try:
+            ds = load_database(case, basis, build=False, progress=False)
+            A = np.asarray(ds["added_mass_inf"].transpose("influenced_dof",
+                                                          "radiating_dof").values, float)
+            src = f"A_inf {ds.attrs.get('added_mass_inf_source', 'omega_inf_solve')}"
+        except DatabaseError:
+            pass
+        model = structure_from_case(case, kind, basis, added_mass_inf=A)
+        el = [j for j in range(len(model.wet_omega)) if j not in set(
+            np.atleast_1d(model.wet_rigid).tolist())]
+        wet[kind] = (model.wet_omega[el], model.wet_zeta[el])
+        fit = (f", Rayleigh a0 = {model.a0:.4g} 1/s, a1 = {model.a1:.4g} s ({model.rayleigh_fit})"
+               if kind == "fem" else "")
+        notes.append(f"  {kind}: {src}{fit}")
+    print(f"wet elastic modes and their structural damping ratios (case ratio "
+          f"{case.damping_ratio:g}):")
+    print("\n".join(notes))
+    print(f"{'mode':>4} {'modal rad/s':>12} {'zeta':>9} {'FE rad/s':>12} {'zeta':>9}")
+    for k in range(n):
+        vals = []
+        for kind in ("modal", "fem"):
+            om, ze = wet[kind]
+            vals += [float(om[k]), float(ze[k])] if k < len(om) else [math.nan, math.nan]
+        rows[k].update(omega_wet_modal=vals[0], zeta_wet_modal=vals[1], omega_wet_fem=vals[2],
+                       zeta_wet_fem=vals[3])
+        print(f"{k + 1:>4} {vals[0]:12.5f} {vals[1]:9.4f} {vals[2]:12.5f} {vals[3]:9.4f}")
 
 
 def cmd_build(args) -> int:

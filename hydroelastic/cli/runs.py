@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from ..schemes import DEFAULT_SCHEME, RUN_SCHEMES
@@ -37,20 +38,24 @@ def cmd_run(args) -> int:
     from ..case import resolve, structures
     from ..schemes import scheme
     from ..studies.prepare import prepare
-    from ..studies.runs import wave_run
-    case = resolve(args.case)
+    from ..studies.runs import wave_amplitude, wave_run, with_froude_krylov
+    fk = getattr(args, "froude_krylov", None)
+    base = with_froude_krylov(resolve(args.case), fk)
+    amp = dict(amplitude=getattr(args, "amplitude", None),
+               steepness=getattr(args, "steepness", None))
+    case = replace(base, wave_amplitude=wave_amplitude(base, args.lambda_over_L, **amp))
     out = out_folder(args.out)
     runs = []
     for kind in structures(args.structure):
-        p = prepare(case, kind, coarse=getattr(args, "coarse", False))
+        p = prepare(base, kind, coarse=getattr(args, "coarse", False))
         bar = Bar(f"{kind} lambda/L={args.lambda_over_L}")
         periods = {} if args.t_end is None else dict(
             periods=args.t_end * case.wave_frequency(args.lambda_over_L) / (2 * math.pi))
         try:
-            r = wave_run(case, kind, args.lambda_over_L, dt=args.dt, prepared=p, out_dir=out,
+            r = wave_run(base, kind, args.lambda_over_L, dt=args.dt, prepared=p, out_dir=out,
                          progress=bar, scheme=scheme(args.scheme,
                                                      extrapolation=args.extrapolation),
-                         **periods)
+                         froude_krylov=fk, **amp, **periods)
         finally:
             bar.close()
         runs.append(r)
@@ -59,18 +64,34 @@ def cmd_run(args) -> int:
                                 r.reference_phases, r.structure)
             for r in runs for j, x in enumerate(r.x_section)]
     write_csv(out / "amplitudes.csv", rows)
+    write_csv(out / "harmonics.csv", [h for r in runs for h in r.harmonics])
     files, j, jq = _run_figures(case, runs, out, f"lambda/L = {args.lambda_over_L:g}")
     print(f"{case.name}, lambda/L = {args.lambda_over_L:g}, omega = "
-          f"{runs[0].omega:.4f} rad/s, dt = {runs[0].step_size:.4g} s, scheme {args.scheme}")
+          f"{runs[0].omega:.4f} rad/s, A = {case.wave_amplitude:.4g} m, dt = "
+          f"{runs[0].step_size:.4g} s, scheme {args.scheme}, Froude-Krylov "
+          f"{case.froude_krylov}")
     print(f"{'structure':>9} {'M mid (N m)':>13} {'FD':>13} {'err':>9} {'V L/4 (N)':>12} "
           f"{'FD':>12} {'err':>9}")
     for r in runs:
         print(f"{r.structure:>9} {r.amplitudes['M'][j]:13.5e} {r.reference['M'][j]:13.5e} "
               f"{r.error('M', j):9.2e} {r.amplitudes['V'][jq]:12.5e} {r.reference['V'][jq]:12.5e} "
               f"{r.error('V', jq):9.2e}")
-    print(f"wrote {out}/ (amplitudes.csv, NetCDF + CSV time series, "
+    _print_harmonics(runs, j)
+    print(f"wrote {out}/ (amplitudes.csv, harmonics.csv, NetCDF + CSV time series, "
           f"{', '.join(f.name for f in files)})")
     return 0
+
+
+def _print_harmonics(runs, j) -> None:
+    """Midship VBM per structure: harmonics 1-3, mean, still-water value, wave-induced hog
+    and sag peaks, nondimensional (harmonics.csv holds every section, heave and pitch)."""
+    print(f"midship VBM / (rho g A L^2 B): {'structure':>9} {'1st':>9} {'2nd':>9} {'3rd':>9} "
+          f"{'mean':>9} {'still w.':>9} {'hog':>9} {'sag':>9}")
+    for r in runs:
+        h = r.harmonics[2 + j]
+        print(f"{'':30} {r.structure:>9} {h['h1_nd']:9.5f} {h['h2_nd']:9.5f} "
+              f"{h['h3_nd']:9.5f} {h['mean_nd']:9.5f} {h['still_water_nd']:9.5f} "
+              f"{h['hog_nd']:9.5f} {h['sag_nd']:9.5f}")
 
 
 def cmd_reference(args) -> int:
@@ -157,6 +178,19 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def add_wave_options(s) -> None:
+    """``--amplitude`` / ``--steepness`` (one of them) and ``--froude-krylov``."""
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--amplitude", type=positive_float, default=None,
+                   help="wave amplitude A (m), default the case's waves.amplitude")
+    g.add_argument("--steepness", type=positive_float, default=None,
+                   help="wave steepness H/lambda (< 1/7): A = steepness x lambda / 2")
+    s.add_argument("--froude-krylov", choices=["linear", "nonlinear"], default=None,
+                   help="Froude-Krylov and hydrostatic loads: linear (the database's) or "
+                        "nonlinear (on the instantaneous wetted hull, docs/nonlinear-loads.md);"
+                        " default the case's hydro.froude_krylov")
+
+
 def register(sub) -> None:
     s = sub.add_parser("demo", help="the main job: figures 1-10 of the paper for a case")
     add_case(s)
@@ -174,6 +208,7 @@ def register(sub) -> None:
     s.add_argument("--extrapolation", choices=EXTRAPOLATIONS, default="linear")
     s.add_argument("--dt", type=positive_float, default=None, help="step (s), default T/50")
     s.add_argument("--t-end", type=positive_float, default=None, help="run length (s), default 40 T")
+    add_wave_options(s)
     s.add_argument("--coarse", action="store_true",
                    help="coarse hydrodynamic database (shipped for issc_6750teu)")
     s.add_argument("--out", default="results/run")

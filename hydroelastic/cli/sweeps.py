@@ -15,8 +15,9 @@ def cmd_rao(args) -> int:
     from ..case import resolve, structures
     from ..studies.journal import Journal
     from ..results import rao_dataset, write_dataset
-    from ..studies.sweeps import rao_sweep, rao_table, rao_units
-    case = resolve(args.case)
+    from ..studies.runs import with_froude_krylov
+    from ..studies.sweeps import at_case_amplitude, rao_sweep, rao_table, rao_units
+    case = with_froude_krylov(resolve(args.case), getattr(args, "froude_krylov", None))
     kinds = structures(args.structure)
     lols = lambdas(args.lambda_over_L)
     out = out_folder(args.out)
@@ -26,12 +27,14 @@ def cmd_rao(args) -> int:
     try:
         rows = rao_sweep(case, kinds, lols, dt=args.dt, processes=args.processes,
                          scheduler=args.scheduler, radiation=args.radiation, progress=bar,
-                         journal=journal, coarse=getattr(args, "coarse", False))
+                         journal=journal, coarse=getattr(args, "coarse", False),
+                         amplitude=getattr(args, "amplitude", None),
+                         steepness=getattr(args, "steepness", None))
     finally:
         bar.close()
     table = rao_table(case, rows)
     write_csv(out / "rao.csv", table, units=rao_units)
-    write_dataset(rao_dataset(case, rows), out / "rao.nc")
+    write_dataset(rao_dataset(case, at_case_amplitude(case, rows)), out / "rao.nc")
     xs = list(case.x_sections)
     j = case.midship_section
     jq = case.section_index(case.length / 4)
@@ -46,7 +49,8 @@ def cmd_rao(args) -> int:
         f"{args.processes} local processes"
     print(f"{len(table)} points in {time.perf_counter() - t0:.1f} s ({where}, radiation "
           f"{args.radiation}); midship VBM: largest co-simulation vs FD difference {worst:.2e}, "
-          f"FD peak {peak[f'M_nd@{tm}_fd']:.4f} at lambda/L = {peak['lambda_over_L']:.3f}")
+          f"FD peak {peak[f'M_nd@{tm}_fd']:.4f} at lambda/L = {peak['lambda_over_L']:.3f}"
+          f" (Froude-Krylov {case.froude_krylov})")
     print(f"wrote {out}/rao.csv, rao.nc, fig5_vbm_rao.png, fig8_vsf_rao.png")
     return 0
 
@@ -113,6 +117,17 @@ def register(sub) -> None:
                    help="dask.distributed scheduler address (default: local processes)")
     s.add_argument("--radiation", choices=["convolution", "state-space"],
                    default="convolution", help="Hydro FMU radiation_model")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--amplitude", type=positive_float, default=None,
+                   help="wave amplitude A (m) of every point, default the case's "
+                        "waves.amplitude")
+    g.add_argument("--steepness", type=positive_float, default=None,
+                   help="wave steepness H/lambda (< 1/7) of every point: A = steepness x "
+                        "lambda / 2")
+    s.add_argument("--froude-krylov", choices=["linear", "nonlinear"], default=None,
+                   help="Froude-Krylov and hydrostatic loads: linear (the database's) or "
+                        "nonlinear (on the instantaneous wetted hull, docs/nonlinear-loads.md);"
+                        " default the case's hydro.froude_krylov")
     s.add_argument("--coarse", action="store_true",
                    help="coarse hydrodynamic database (shipped for issc_6750teu)")
     s.add_argument("--out", default="results/rao")

@@ -119,8 +119,18 @@ def hydrostatic_stiffness(basis, mesh, rho: float, g: float, n_intervals: int = 
     return rho * g * (phi * (wq * b(xq))) @ phi.T
 
 
+#: in finite depth the frequencies with k h at least this are solved in deep water (and the
+#: omega = inf problem in both): the bottom is invisible there (tanh(6) = 1 - 1.2e-5), and
+#: Capytaine's finite-depth Green function is not accurate for a net-volume (heave-like)
+#: field of a large hull: the 0.5 m plate's heave added mass at 58.5 m is 2.7 % below
+#: deep water at k h = 4-6, 4.4 % at 8.6, 18 % at 15, with a jump near 1.8 rad/s that
+#: moves with the Green function's tabulation, and -2.6e8 kg (deep: +4.1e8) at omega = inf
+DEEP_ABOVE_KH = 6.0
+
+
 def solve(hull, basis, omegas, headings, *, rho: float, g: float, depth: float,
-          x_ref: float, progress: bool = True, n_jobs: int = 1):
+          x_ref: float, progress: bool = True, n_jobs: int = 1,
+          deep_above_kh: float | None = DEEP_ABOVE_KH):
     """Radiation (every dof) and diffraction (every heading) over a frequency grid, and omega = inf.
 
     Parameters
@@ -139,6 +149,9 @@ def solve(hull, basis, omegas, headings, *, rho: float, g: float, depth: float,
         Capytaine's progress bar.
     n_jobs : int
         Capytaine's parallel processes (joblib); 1 = sequential (BLAS uses the cores).
+    deep_above_kh : float or None
+        In finite depth, solve the frequencies with k h >= this in deep water
+        (:data:`DEEP_ABOVE_KH`; None: every frequency in the case's depth).
 
     Returns
     -------
@@ -146,9 +159,11 @@ def solve(hull, basis, omegas, headings, *, rho: float, g: float, depth: float,
         Capytaine's layout (``assemble_dataset``): ``added_mass``,
         ``radiation_damping`` (omega, influenced_dof, radiating_dof),
         ``excitation_force``, ``Froude_Krylov_force``, ``diffraction_force``
-        (omega, wave_direction, influenced_dof), complex, re-referenced to midship.
+        (omega, wave_direction, influenced_dof), complex, re-referenced to midship;
+        in finite depth also ``solved_depth`` (omega; m, inf where deep water was used)
+        and ``added_mass_inf_deep`` (the omega = inf problem in deep water).
     added_mass_inf : xarray.DataArray
-        (influenced_dof, radiating_dof), from the problem at omega = inf.
+        (influenced_dof, radiating_dof), from the problem at omega = inf (in the case's depth).
     timing : dict
         Wall-clock seconds of the solves.
     """
@@ -162,11 +177,20 @@ def solve(hull, basis, omegas, headings, *, rho: float, g: float, depth: float,
     body = hull.body(generalised_dofs(basis, hull.mesh))
     solver = cpt.BEMSolver()
     common = dict(rho=rho, g=g, water_depth=water_depth)
+    depths = {}
+    for w in np.sort(omegas):
+        d = water_depth
+        if math.isfinite(water_depth) and deep_above_kh is not None:
+            from ..dispersion import wavenumber
+            if wavenumber(w, g, water_depth) * water_depth >= deep_above_kh:
+                d = np.inf
+        depths[float(w)] = d
     problems = []
     for w in np.sort(omegas):
-        problems += [cpt.RadiationProblem(body=body, radiating_dof=d, omega=w, **common)
+        kw = dict(common, water_depth=depths[float(w)])
+        problems += [cpt.RadiationProblem(body=body, radiating_dof=d, omega=w, **kw)
                      for d in body.dofs]
-        problems += [cpt.DiffractionProblem(body=body, wave_direction=h, omega=w, **common)
+        problems += [cpt.DiffractionProblem(body=body, wave_direction=h, omega=w, **kw)
                      for h in headings]
     n_faces = hull.nb_faces + hull.nb_lid_faces
     LOG.info("BEM: %d dofs, %d frequencies + inf, %d headings: %d problems on %d panels "
@@ -181,6 +205,13 @@ def solve(hull, basis, omegas, headings, *, rho: float, g: float, depth: float,
                                                          omega=np.inf, **common),
                                     keep_details=False)
                        for d in body.dofs]
+        deep_inf = None
+        if math.isfinite(water_depth) and deep_above_kh is not None:
+            deep_inf = [solver.solve(cpt.RadiationProblem(body=body, radiating_dof=d,
+                                                          omega=np.inf, rho=rho, g=g,
+                                                          water_depth=np.inf),
+                                     keep_details=False)
+                        for d in body.dofs]
     t_inf = time.perf_counter() - t0
     names = list(body.dofs)
     A_inf = np.array([[r.added_mass[i] for r in inf_results] for i in names], dtype=float)
@@ -201,7 +232,22 @@ def solve(hull, basis, omegas, headings, *, rho: float, g: float, depth: float,
         LOG.info("frequencies above %.3g rad/s (wavelength < 8 panel radii = %.3g m) are "
                  "under-resolved by the panels; they only feed the IRF's high-frequency part",
                  w_res, wl_min)
-    ds = cpt.assemble_dataset(results, hydrostatics=False)
+    groups = sorted(set(depths.values()))
+    if len(groups) == 1:
+        ds = cpt.assemble_dataset(results, hydrostatics=False)
+    else:                        # finite depth below deep_above_kh, deep water above
+        parts = [cpt.assemble_dataset([r for r in results if r.problem.water_depth == d],
+                                      hydrostatics=False) for d in groups]
+        parts = [p.drop_vars("water_depth", errors="ignore") for p in parts]
+        ds = xr.concat(parts, dim="omega", data_vars="minimal", coords="minimal",
+                       compat="override", combine_attrs="override").sortby("omega")
+        ds.coords["water_depth"] = water_depth
+    if math.isfinite(water_depth):
+        w_sorted = ds["omega"].values
+        ds["solved_depth"] = xr.DataArray([depths[float(w)] for w in w_sorted], dims=("omega",))
+        ds["solved_depth"].attrs["long_name"] = (
+            f"water depth of the BEM problem (m; inf: deep water, used where k h >= "
+            f"{deep_above_kh})")
     # phase reference at midship
     k = ds["wavenumber"]
     beta = ds["wave_direction"]
@@ -212,6 +258,13 @@ def solve(hull, basis, omegas, headings, *, rho: float, g: float, depth: float,
                                             f"signal Re{{A X exp(-i omega t)}}")
     A_inf_da = xr.DataArray(A_inf, dims=("influenced_dof", "radiating_dof"),
                             coords={"influenced_dof": names, "radiating_dof": names})
+    if deep_inf is not None:
+        ds["added_mass_inf_deep"] = xr.DataArray(
+            np.array([[r.added_mass[i] for r in deep_inf] for i in names], dtype=float),
+            dims=("influenced_dof", "radiating_dof"),
+            coords={"influenced_dof": names, "radiating_dof": names})
+        ds["added_mass_inf_deep"].attrs["long_name"] = (
+            "infinite-frequency added mass of the omega = inf problem in deep water")
     timing = {"solve_inf_s": t_inf, "solve_s": t_solve, "total_s": time.perf_counter() - t0}
     LOG.info("BEM done in %.1f s (omega = inf: %.1f s, %d finite frequencies: %.1f s, "
              "%.2f s per frequency)", timing["total_s"], t_inf, omegas.size, t_solve,

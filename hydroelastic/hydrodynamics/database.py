@@ -58,27 +58,20 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from fmus.hydro.coefficients import HydroCoefficients
+from .mesh import RESOLVED_WAVELENGTH_RADII, THIN_RESOLVED_WAVELENGTH_RADII  # noqa: F401
+from .quality import DatabaseError
+from .storage import (DB_FORMAT, MAX_IRF_VALUES_ON_DISK, REQUIRED, _attrs_of,  # noqa: F401
+                      _engine, coefficients, merge_complex_values, read_database,
+                      save_database, separate_complex_values)
 
 LOG = logging.getLogger(__name__)
 
-#: Version of the database layout; part of the key.
-DB_FORMAT = 1
 #: Shipped databases.
 DATA_DIR = Path(__file__).parent / "data"
-#: IRFs with more values than this are recomputed on load rather than stored.
-MAX_IRF_VALUES_ON_DISK = 500_000
+#: Capytaine's finite-depth Green function fails below this k h (Prony decomposition)
+MIN_KH_FINITE_DEPTH = 0.2
 #: Frequency range of the Ogilvie check (rad/s).
 OGILVIE_RANGE = (0.25, 0.9)
-#: Shortest resolved wavelength, in maximal panel radii (Capytaine warns below 8).
-RESOLVED_WAVELENGTH_RADII = 4.0
-
-REQUIRED = ("added_mass", "radiation_damping", "excitation_force", "added_mass_inf",
-            "hydrostatic_stiffness")
-
-
-class DatabaseError(ValueError):
-    """A hydrodynamic database cannot be found, read or used."""
 
 
 # --- locations ---------------------------------------------------------------
@@ -102,9 +95,14 @@ def wave_band(case) -> tuple[float, float]:
 
 
 def resolved_omega(hull, g: float) -> float:
-    """Highest frequency whose wavelength spans RESOLVED_WAVELENGTH_RADII maximal panel radii."""
+    """Highest frequency whose wavelength spans RESOLVED_WAVELENGTH_RADII maximal panel radii
+    (THIN_RESOLVED_WAVELENGTH_RADII for a thin box, whose radiation is not attenuated by
+    its draft at short waves)."""
     r = float(np.max(hull.mesh.faces_radiuses))
-    return math.sqrt(2 * math.pi * g / (RESOLVED_WAVELENGTH_RADII * r))
+    plan = hull.info.get("plan") if isinstance(getattr(hull, "info", None), dict) else None
+    radii = THIN_RESOLVED_WAVELENGTH_RADII if plan is not None and plan.thin \
+        else RESOLVED_WAVELENGTH_RADII
+    return math.sqrt(2 * math.pi * g / (radii * r))
 
 
 def frequency_grid(case, omega_top: float | None = None, coarse: bool = False) -> np.ndarray:
@@ -174,7 +172,24 @@ def database_key(case, basis, *, coarse=False, omegas=None, panel_size=None,
             "omegas": None if omegas is None else [round(float(w), 12) for w in omegas],
             "panel_size": None if panel_size is None else float(panel_size),
             "capytaine": capytaine or capytaine_version()}
+    plan = build_plan(case, coarse=coarse, omegas=omegas, panel_size=panel_size).key_fields()
+    if plan is not None:     # not the uniform panels with a lid of every database before
+        blob["mesh_plan"] = plan
+    if math.isfinite(case.depth):     # k h >= DEEP_ABOVE_KH solved in deep water
+        from .bem import DEEP_ABOVE_KH
+        blob["deep_above_kh"] = DEEP_ABOVE_KH
     return hashlib.sha256(json.dumps(blob, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def build_plan(case, *, coarse=False, omegas=None, panel_size=None):
+    """The :func:`~hydroelastic.hydrodynamics.mesh.mesh_plan` of a build: its panel size
+    (twice the case's for a coarse box) and, with an explicit grid, its top."""
+    from .mesh import mesh_plan
+    ps = panel_size
+    if ps is None and case.mesh_file is None:
+        ps = case.panel_size * (2 if coarse else 1)
+    top = None if omegas is None else float(np.max(np.asarray(omegas, dtype=float)))
+    return mesh_plan(case, panel_size=ps, omega_top=top)
 
 
 # --- checks before a build -----------------------------------------------------
@@ -191,7 +206,7 @@ def check_for_database(case, *, coarse: bool = False, omegas=None, panel_size=No
     """
     from ..case_checks import (MAX_N_OMEGA, CaseError, check_case, check_hull, mesh_triangles,
                                quiet_mesh_reader)
-    from .mesh import MeshError, hull_mesh
+    from .mesh import LID_CLEARANCE_GOOD, LID_CLEARANCE_MIN, MeshError, hull_mesh
     check_case(case)
     if omegas is not None:
         w = np.asarray(omegas, dtype=float).ravel()
@@ -200,16 +215,47 @@ def check_for_database(case, *, coarse: bool = False, omegas=None, panel_size=No
                             f"frequencies > 0 rad/s")
     if panel_size is not None and not (math.isfinite(float(panel_size)) and panel_size > 0):
         raise CaseError(f"panel_size = {panel_size!r}; allowed: a finite length > 0 (m)")
+    if math.isfinite(case.depth):        # Capytaine's finite-depth Green function: k h >= 0.2
+        from ..dispersion import wavenumber
+        w_lo = case.omega_min if omegas is None else float(np.min(omegas))
+        kh = wavenumber(w_lo, case.g, case.depth) * case.depth
+        if kh < MIN_KH_FINITE_DEPTH:
+            w_ok = math.sqrt(case.g * MIN_KH_FINITE_DEPTH / case.depth
+                             * math.tanh(MIN_KH_FINITE_DEPTH))
+            raise CaseError(
+                f"{'hydro.omega_min' if omegas is None else 'omegas'} = {w_lo:g} rad/s gives "
+                f"k h = {kh:.3g} in environment.depth = {case.depth:g} m; Capytaine's "
+                f"finite-depth Green function fails below k h = {MIN_KH_FINITE_DEPTH} "
+                f"(0.05 rad/s at 58.5 m failed after a 21 min solve); allowed: omega_min >= "
+                f"{w_ok:.3g} rad/s")
     ps = panel_size
     if ps is None and case.mesh_file is None:
         ps = case.panel_size * (2 if coarse else 1)
     if case.mesh_file is not None:
         mesh_triangles(case)          # a malformed file: CaseError naming the path only
     try:
+        plan = build_plan(case, coarse=coarse, omegas=omegas, panel_size=panel_size)
+    except MeshError as err:
+        raise CaseError(str(err)) from None
+    if plan.lid_too_close:
+        raise CaseError(plan.lid_error(case.draft))
+    try:
         with quiet_mesh_reader():
-            hull = hull_mesh(case, panel_size=ps)
+            hull = hull_mesh(case, panel_size=ps, plan=plan)
     except MeshError as err:
         raise CaseError(f"hull: {err}") from None
+    lps = hull.info.get("lid_panel_size")
+    if hull.lid is not None and lps:            # a mesh hull's lid: its size is known now
+        clearance = case.draft / lps
+        if clearance < LID_CLEARANCE_MIN:
+            raise CaseError(f"hull.mesh: the lid's panels of {lps:.3g} m sit {case.draft:g} m "
+                            f"above the bottom (draft / lid panel {clearance:.3g} < "
+                            f"{LID_CLEARANCE_MIN}); allowed: hydro.lid = false, or a smaller "
+                            f"lid panel (panel_size)")
+        hull.info["lid_clearance"] = clearance
+    if hull.lid is not None and hull.info.get("lid_clearance", plan.lid_clearance) < \
+            LID_CLEARANCE_GOOD:
+        LOG.warning("%s: %s", case.name, plan.lid_warning(case.draft))
     w_res = resolved_omega(hull, case.g)
     check_hull(case, hull, w_res, explicit_grid=omegas is not None)
     if omegas is None and w_res < case.omega_max:
@@ -254,7 +300,6 @@ def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=Non
     from ..case import resolve
     from ..structure import basis_from_case
     from . import bem
-    from .irf import add_irf, fitted_added_mass_inf, ogilvie_check
     case = resolve(case)
     t_start = time.perf_counter()
     hull = check_for_database(case, coarse=coarse, omegas=omegas, panel_size=panel_size)
@@ -281,9 +326,13 @@ def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=Non
         "long_name": "hydrostatic stiffness of the generalised modes",
         "definition": "C_ij = rho g int b(x) phi_i(x) phi_j(x) dx, b = waterline breadth of "
                       "the BEM panel mesh (exact cuts at Gauss points)"})
-    add_irf(ds, case.irf_dt, case.memory_time)
     _add_basis(ds, basis)
+    plan = hull.info["plan"]
+    ds.attrs.update(plan.attrs())
+    ds.attrs["lid_clearance_ratio"] = float(min(hull.info.get("lid_clearance",
+                                                              plan.lid_clearance), 1e300))
     ds.attrs.update({
+        "hull_draft": float(case.draft),
         "title": f"hydrodynamic database of {case.name} ({basis_kind} basis)",
         "database_format": DB_FORMAT,
         "database_key": key,
@@ -312,23 +361,18 @@ def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=Non
         "creation_time": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "solve_time_s": float(timing["total_s"]),
     })
-    w_in = (grid >= OGILVIE_RANGE[0]) & (grid <= OGILVIE_RANGE[1])
-    if w_in.any():
-        ogilvie_check(ds, OGILVIE_RANGE)
-        A_fit = fitted_added_mass_inf(ds, OGILVIE_RANGE)
-    else:
-        LOG.warning("no frequency in the Ogilvie range %s rad/s: check not done", OGILVIE_RANGE)
-        ds.attrs.update({"ogilvie_error_added_mass": np.nan, "ogilvie_error_damping": np.nan,
-                         "ogilvie_omega_range": list(OGILVIE_RANGE),
-                         "ogilvie_memory_time": float(ds["time"].values[-1])})
-        A_fit = np.full(A_inf.shape, np.nan)
-    ds["added_mass_inf_ogilvie"] = xr.DataArray(A_fit, dims=dims2)
-    ds["added_mass_inf_ogilvie"].attrs.update({
-        "long_name": "diagnostic: A_inf fitted to Ogilvie's relation over ogilvie_omega_range "
-                     "(not used; compare with added_mass_inf to judge the BEM's consistency)"})
-    d_inf = np.abs(np.diag(ds["added_mass_inf_ogilvie"].values) - np.diag(A_inf.values))
-    ds.attrs["added_mass_inf_ogilvie_rel_diff"] = float(np.max(d_inf / np.abs(
-        np.diag(A_inf.values))))
+    try:
+        finish_database(ds, case, basis)
+    except DatabaseError as err:              # keep the solve: finish_database can rerun on it
+        d = Path(cache_dir) if cache_dir not in (None, False) else default_cache_dir()
+        raw = d / f"{case.name}_{basis_kind}_{key}.unfinished.nc"
+        try:
+            save_database(ds, raw)
+        except OSError as io_err:
+            raise DatabaseError(f"{err} (the solve could not be kept: {io_err})") from err
+        raise DatabaseError(f"{err} (the solve is kept in {raw}: read it with "
+                            f"read_database(path, check=False) and rerun finish_database "
+                            f"on it)") from err
     ds.attrs["build_time_s"] = float(time.perf_counter() - t_start)
     LOG.info("database %s/%s built in %.1f s (BEM %.1f s)", case.name, basis_kind,
              ds.attrs["build_time_s"], timing["total_s"])
@@ -339,6 +383,100 @@ def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=Non
             save_database(ds, path)
         except OSError as err:
             LOG.warning("could not write the database cache %s: %s", path, err)
+    return ds
+
+
+#: an Ogilvie consistency check of A_inf needs at least this many frequencies in its range
+MIN_CONSISTENCY_POINTS = 8
+
+
+def structure_mass(case, basis):
+    """(M, T): the structure's mass in its own coordinates and the map to the interface
+    dofs of ``basis`` (modal: the generalised mass of the modes, T = I; stations: the FE
+    mass of the case's Hermite elements, T picking the nodal displacements), or
+    (None, None) for a basis that is not the case's."""
+    from fmus.structure.fem import BeamFE
+    from ..structure import beam_from_case
+    beam = beam_from_case(case)
+    if basis.kind == "modal" and basis.modes is not None:
+        return beam.generalised_matrices(basis.modes)[0], None
+    if basis.kind == "stations" and basis.n_dof == case.n_elements + 1:
+        fe = BeamFE(beam, case.n_elements)
+        if np.allclose(fe.x_nodes, basis.x_nodes):
+            T = np.zeros((fe.n_nodes, fe.n_dof))
+            T[np.arange(fe.n_nodes), fe.w_dofs] = 1.0
+            return fe.M, T
+    return None, None
+
+
+def finish_database(ds: xr.Dataset, case, basis=None) -> xr.Dataset:
+    """Everything after the solve that makes a database physical (in place, returned).
+
+    ``ds`` holds Capytaine's coefficients and ``added_mass_inf`` from the omega = inf
+    solve.  Damping noise above the wave band caps the IRF
+    (:func:`~hydroelastic.hydrodynamics.quality.damping_noise`, attribute
+    ``irf_omega_max``); the Ogilvie check; the A_inf used
+    (:func:`~hydroelastic.hydrodynamics.quality.choose_added_mass_inf`: the solve when
+    it is positive definite, M + A_inf too, and consistent with A(omega) up to the top of
+    the resolved grid, else the first consistent fallback; the solve is kept as
+    ``added_mass_inf_bem``).  Raises :class:`DatabaseError` when the damping inside the
+    wave band is negative or no A_inf is consistent.
+    """
+    from .irf import add_irf, fitted_added_mass_inf, ogilvie_check
+    from .quality import (WAVE_BAND_FACTOR, apply_added_mass_inf, choose_added_mass_inf,
+                          consistency_range, damping_noise, eigen_range)
+    dims2 = ("influenced_dof", "radiating_dof")
+    names = [str(n) for n in ds["radiating_dof"].values]
+    band_top = WAVE_BAND_FACTOR * wave_band(case)[1]
+    B = ds["radiation_damping"].transpose("omega", *dims2).values
+    noise = damping_noise(ds["omega"].values, B, names, band_top)
+    if noise["noisy"] is not None:
+        LOG.warning("%s: %s", case.name, noise["reason"])
+    add_irf(ds, case.irf_dt, case.memory_time, omega_max=noise["omega_cap"])
+    ds.attrs.update({"wave_band_top": float(band_top), "damping_noise": noise["reason"],
+                     "omega_noise": np.nan if noise["noisy"] is None else noise["noisy"]})
+    A_bem = ds["added_mass_inf"].transpose(*dims2).values.copy()
+    grid = ds["omega"].values
+    if ((grid >= OGILVIE_RANGE[0]) & (grid <= OGILVIE_RANGE[1])).any():
+        ogilvie_check(ds, OGILVIE_RANGE)
+        A_fit = fitted_added_mass_inf(ds, OGILVIE_RANGE)
+    else:
+        LOG.warning("no frequency in the Ogilvie range %s rad/s: check not done", OGILVIE_RANGE)
+        ds.attrs.update({"ogilvie_error_added_mass": np.nan, "ogilvie_error_damping": np.nan,
+                         "ogilvie_omega_range": list(OGILVIE_RANGE),
+                         "ogilvie_memory_time": float(ds["time"].values[-1])})
+        A_fit = np.full(A_bem.shape, np.nan)
+    ds["added_mass_inf_ogilvie"] = xr.DataArray(A_fit, dims=dims2)
+    ds["added_mass_inf_ogilvie"].attrs.update({
+        "long_name": "diagnostic: A_inf fitted to Ogilvie's relation over ogilvie_omega_range "
+                     "(compare with added_mass_inf_bem to judge the BEM's consistency)"})
+    d_inf = np.abs(np.diag(A_fit) - np.diag(A_bem))
+    ds.attrs["added_mass_inf_ogilvie_rel_diff"] = float(np.max(d_inf / np.abs(np.diag(A_bem))))
+    M, T = structure_mass(case, basis) if basis is not None else (None, None)
+    lo, top = consistency_range(ds)
+    n_in = int(np.sum((grid >= lo - 1e-12) & (grid <= top + 1e-12)))
+    if n_in >= MIN_CONSISTENCY_POINTS:
+        choice = choose_added_mass_inf(ds, M, T)
+    else:                         # a sparse explicit grid: no IRF to check A_inf against
+        a_min, a_max = eigen_range(A_bem)
+        m_min, m_max = eigen_range(A_bem, M, T) if M is not None else (a_min, a_max)
+        if a_min <= 0 or (M is not None and 1 + m_min <= 0):
+            raise DatabaseError(
+                f"the omega = inf added mass is not positive definite (eigenvalues {a_min:.3g} "
+                f"to {a_max:.3g}) and the grid holds {n_in} frequencies in {lo:.3g}-{top:.4g} "
+                f"rad/s, fewer than the {MIN_CONSISTENCY_POINTS} an Ogilvie fit needs: no "
+                f"physical A_inf; give a grid reaching higher")
+        cand = dict(A_inf=A_bem, error=np.nan, eig_min=a_min, eig_max=a_max,
+                    mass_ratio_min=m_min, mass_ratio_max=m_max)
+        choice = dict(A_inf=A_bem, source="omega_inf_solve", tolerance=np.nan,
+                      omega_range=(lo, top), candidates={"omega_inf_solve": cand},
+                      reason=f"omega_inf_solve: positive definite; consistency not checked "
+                             f"({n_in} frequencies in {lo:.3g}-{top:.4g} rad/s)")
+    ds["added_mass_inf"].attrs["long_name"] = "infinite-frequency added mass (omega = inf solve)"
+    apply_added_mass_inf(ds, choice)
+    if choice["source"] != "omega_inf_solve" and "ogilvie_error_added_mass" in ds.attrs \
+            and np.isfinite(ds.attrs["ogilvie_error_added_mass"]):
+        ogilvie_check(ds, OGILVIE_RANGE)        # the errors of the A_inf used
     return ds
 
 
@@ -355,139 +493,6 @@ def _add_basis(ds: xr.Dataset, basis) -> None:
     ds.attrs.update({"basis_kind": basis.kind, "basis_signature": basis.signature(),
                      "basis_names": ",".join(basis.names),
                      "basis_x_aft": basis.x_aft, "basis_x_fore": basis.x_fore})
-
-
-# --- files -----------------------------------------------------------------------
-
-def _engine() -> str:
-    """NetCDF engine: netCDF4, else h5netcdf (needs h5py)."""
-    import importlib.util
-    if importlib.util.find_spec("netCDF4") is not None:
-        return "netcdf4"
-    if importlib.util.find_spec("h5netcdf") is not None and \
-            importlib.util.find_spec("h5py") is not None:
-        return "h5netcdf"
-    raise DatabaseError("reading or writing a database needs the netCDF4 package "
-                        "(or h5netcdf with h5py)")
-
-
-def separate_complex_values(ds: xr.Dataset) -> xr.Dataset:
-    """Complex variables (...) -> real (complex=[re, im], ...), as Capytaine's helper of that name."""
-    ds = ds.copy()
-    for name in list(ds.data_vars):
-        da = ds[name]
-        if np.iscomplexobj(da.values):
-            ds[name] = xr.DataArray(np.stack([da.values.real, da.values.imag]),
-                                    dims=("complex",) + da.dims, attrs=da.attrs)
-            ds.coords["complex"] = ["re", "im"]
-    return ds
-
-
-def merge_complex_values(ds: xr.Dataset) -> xr.Dataset:
-    """Inverse of :func:`separate_complex_values` (reads Capytaine's files too)."""
-    if "complex" not in ds.coords:
-        return ds
-    ds = ds.copy()
-    for name in list(ds.data_vars):
-        da = ds[name]
-        if "complex" in da.dims:
-            ds[name] = xr.DataArray(da.sel(complex="re").values + 1j * da.sel(complex="im").values,
-                                    dims=[d for d in da.dims if d != "complex"], attrs=da.attrs)
-    return ds.drop_vars("complex")
-
-
-def save_database(ds: xr.Dataset, path) -> Path:
-    """Write a database to NetCDF (complex split into re/im; large IRFs left out)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    out = ds.copy()
-    if "irf" in out and out["irf"].size > MAX_IRF_VALUES_ON_DISK:
-        out = out.drop_vars(["irf", "time"])
-        out.attrs["irf_on_disk"] = 0
-    else:
-        out.attrs["irf_on_disk"] = int("irf" in out)
-    out = separate_complex_values(out)
-    for c in ("radiating_dof", "influenced_dof"):
-        out[c] = np.asarray([str(v) for v in out[c].values])
-    for k, v in list(out.attrs.items()):
-        if isinstance(v, bool):
-            out.attrs[k] = int(v)
-        elif v is None:
-            out.attrs[k] = ""
-    tmp = path.with_suffix(path.suffix + f".tmp{os.getpid()}")
-    out.to_netcdf(tmp, engine=_engine())
-    os.replace(tmp, path)
-    LOG.info("database written to %s (%.2f MB)", path, path.stat().st_size / 1e6)
-    return path
-
-
-def read_database(path) -> xr.Dataset:
-    """Read a database file (merging complex values; recomputing an IRF not on disk).
-
-    Needs xarray and netCDF4 only (not Capytaine), so that an FMU can read its database.
-    """
-    from .irf import add_irf
-    path = Path(path)
-    if not path.is_file():
-        raise DatabaseError(f"database file {str(path)!r} does not exist")
-    try:
-        with xr.open_dataset(path, engine=_engine()) as f:
-            ds = f.load()
-    except Exception as err:
-        raise DatabaseError(f"database file {str(path)!r} could not be read as NetCDF: "
-                            f"{err}") from err
-    missing = [v for v in REQUIRED if v not in ds]
-    if missing:
-        raise DatabaseError(f"database file {str(path)!r} lacks {', '.join(missing)}: not a "
-                            f"hydroelastic database (format {DB_FORMAT})")
-    ds = merge_complex_values(ds)
-    if "irf" not in ds:
-        add_irf(ds, float(ds.attrs["irf_dt"]), float(ds.attrs["irf_duration"]),
-                tail=str(ds.attrs.get("irf_tail", "power")),
-                tail_exponent=(int(ds.attrs["irf_tail_exponent"])
-                               if int(ds.attrs.get("irf_tail_exponent", -1)) > 0 else None))
-    ds.attrs["file"] = str(path)
-    try:      # the state-space realisation of the IRF, if stored or cached (never computed here)
-        from .state_space import attach_cached
-        attach_cached(ds)
-    except Exception as err:  # noqa: BLE001 - optional: the convolution needs none of it
-        LOG.warning("state-space realisation of %s not attached: %s", path, err)
-    return ds
-
-
-def coefficients(ds: xr.Dataset) -> HydroCoefficients:
-    """The arrays a Hydro model runs on (:class:`fmus.hydro.coefficients.HydroCoefficients`),
-    in the order of the database's ``radiating_dof``; with the state-space realisation
-    (and its ``ss_*`` attributes, prefix dropped) when the database has one."""
-    dofs = [str(d) for d in ds["radiating_dof"].values]
-    pair = dict(influenced_dof=dofs, radiating_dof=dofs)
-    X = ds["excitation_force"].transpose("omega", "wave_direction", "influenced_dof")
-    kw = {}
-    if "ss_A" in ds:
-        kw = dict(ss_A=ds["ss_A"].values,
-                  ss_B=ds["ss_B"].transpose("ss_state", "radiating_dof").sel(
-                      radiating_dof=dofs).values,
-                  ss_C=ds["ss_C"].transpose("influenced_dof", "ss_state").sel(
-                      influenced_dof=dofs).values,
-                  ss_info={k[3:]: (v.item() if hasattr(v, "item") else v)
-                           for k, v in ds.attrs.items() if k.startswith("ss_")})
-    return HydroCoefficients(
-        dofs=dofs, omega=ds["omega"].values, wave_direction=ds["wave_direction"].values,
-        excitation=X.sel(influenced_dof=dofs).values, time=ds["time"].values,
-        irf=ds["irf"].transpose("time", "influenced_dof", "radiating_dof").sel(**pair).values,
-        added_mass_inf=ds["added_mass_inf"].transpose(
-            "influenced_dof", "radiating_dof").sel(**pair).values,
-        hydrostatic_stiffness=ds["hydrostatic_stiffness"].transpose(
-            "influenced_dof", "radiating_dof").sel(**pair).values, **kw)
-
-
-def _attrs_of(path: Path) -> dict:
-    try:
-        with xr.open_dataset(path, engine=_engine()) as f:
-            return dict(f.attrs)
-    except Exception as err:
-        LOG.warning("database %s is unreadable (%s): ignored", path, err)
-        return {}
 
 
 def load_database(case, basis_kind: str, *, cache_dir=None, build: bool = True,
@@ -564,8 +569,12 @@ def summary(ds: xr.Dataset) -> str:
         f"  Ogilvie check {a.get('ogilvie_omega_range')} rad/s: added mass "
         f"{100 * float(a.get('ogilvie_error_added_mass', np.nan)):.2f} %, damping "
         f"{100 * float(a.get('ogilvie_error_damping', np.nan)):.2f} %",
-        f"  A_inf: BEM omega = inf solve; fitted to Ogilvie's relation differs by at most "
+        f"  A_inf: {a.get('added_mass_inf_source', 'omega_inf_solve')}"
+        + (f" ({a['added_mass_inf_reason']})" if "added_mass_inf_reason" in a else "")
+        + f"; fitted to Ogilvie's relation differs from the omega = inf solve by at most "
         f"{100 * float(a.get('added_mass_inf_ogilvie_rel_diff', np.nan)):.2f} % (diagonal)",
+        f"  lid: {a.get('lid_reason', 'uniform panels with a lid')}; "
+        f"{a.get('damping_noise', 'damping noise not checked')}",
         f"  solve time {float(a.get('solve_time_s', np.nan)):.1f} s",
         "  dof              A_inf (diag)       C (diag)",
     ]

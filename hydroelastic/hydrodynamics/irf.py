@@ -227,11 +227,24 @@ def irf_time_grid(dt: float, duration: float) -> np.ndarray:
 
 
 def add_irf(ds: xr.Dataset, dt: float, duration: float, tail: str = "power",
-            tail_exponent: int | None = None) -> xr.Dataset:
-    """Add ``irf(time, influenced_dof, radiating_dof)`` to a database (in place, returned)."""
+            tail_exponent: int | None = None, omega_max: float | None = None) -> xr.Dataset:
+    """Add ``irf(time, influenced_dof, radiating_dof)`` to a database (in place, returned).
+
+    ``omega_max``: the frequencies above it do not feed the IRF (damping noise,
+    :func:`hydroelastic.hydrodynamics.quality.damping_noise`): the quadrature stops at
+    the last frequency <= omega_max and the power-law tail, fitted below it, starts
+    there; recorded as the attribute ``irf_omega_max``.  None: every frequency.
+    """
     t = irf_time_grid(dt, duration)
     B = ds["radiation_damping"].transpose("omega", "influenced_dof", "radiating_dof").values
-    K, n = impulse_response(ds["omega"].values, B, t, tail=tail, tail_exponent=tail_exponent)
+    omega = ds["omega"].values
+    if omega_max is not None:
+        keep = omega <= float(omega_max) * (1 + 1e-12)
+        if keep.sum() < 1:
+            raise ValueError(f"omega_max = {omega_max} rad/s keeps {keep.sum()} of the "
+                             f"database frequencies ({omega.min():.4g}-{omega.max():.4g} rad/s)")
+        omega, B = omega[keep], B[keep]
+    K, n = impulse_response(omega, B, t, tail=tail, tail_exponent=tail_exponent)
     ds["irf"] = xr.DataArray(K, dims=("time", "influenced_dof", "radiating_dof"),
                              coords={"time": t})
     ds["irf"].attrs.update({
@@ -242,13 +255,17 @@ def add_irf(ds: xr.Dataset, dt: float, duration: float, tail: str = "power",
         "definition": "K(t) = 2/pi int_0^inf B(omega) cos(omega t) domega",
         "quadrature": "piecewise-linear B with B(0) = 0, exact cosine integral (Filon-type)",
         "tail": (f"B(omega) = B(omega_N) (omega_N/omega)^{n} beyond omega_N = "
-                 f"{float(ds['omega'].values[-1])} rad/s, integrated analytically"
+                 f"{float(omega[-1])} rad/s, integrated analytically"
                  if tail == "power" else "none (truncated at the last frequency)"),
     })
     ds.attrs["irf_dt"] = float(dt)
     ds.attrs["irf_duration"] = float(t[-1])
     ds.attrs["irf_tail"] = tail
     ds.attrs["irf_tail_exponent"] = -1 if n is None else int(n)
+    if omega_max is not None:
+        ds.attrs["irf_omega_max"] = float(omega[-1])
+    else:
+        ds.attrs.pop("irf_omega_max", None)
     return ds
 
 

@@ -22,7 +22,26 @@ The lid is a horizontal mesh of the interior free surface (z = 0), given to
 integral equation it defines removes the irregular frequencies (for the
 paper barge the first one is near 1.4 rad/s, inside the wave range).  For
 the box the lid covers the waterplane exactly with the bottom's panel grid;
-for a mesh hull it is ``mesh.generate_lid``.
+for a mesh hull it is :func:`waterline_lid`.
+
+Whether a lid is used, and how a thin box is panelled, is decided by
+:func:`mesh_plan` from the case (``hydro.lid = "auto" | true | false``,
+docs/hydro.md, "Thin and very flexible structures"):
+
+- the first irregular frequency is estimated by the box formula on the
+  waterplane dimensions (:func:`irregular_frequency`); ``"auto"`` uses a lid
+  only when it falls inside the frequency grid (with a 10 % margin);
+- a lid close to the bottom panels (draft below :data:`LID_CLEARANCE_GOOD`
+  times the panel size: the lid's panels see the bottom's at a fraction of
+  their size and the damping is inflated, 3 times for the 0.5 m plate with
+  3.75 m panels) is never used silently: below :data:`LID_CLEARANCE_MIN` the
+  build refuses it, above with a warning and the clearance in the database;
+- a thin box (draft below :data:`THIN_DRAFT_RATIO` times the panel size) is
+  panelled with panels graded towards its edges (:func:`graded_nodes`, edge
+  panels of the draft) and integrated with Capytaine's 2 x 2 Gauss-Legendre
+  quadrature: with one collocation point per panel the free-surface image of
+  a bottom panel, 2 T away, is not resolved (heave damping of the plate at
+  1 rad/s 19 % high with 3.75 m panels, 73 % at 1.2 rad/s).
 """
 from __future__ import annotations
 
@@ -33,11 +52,193 @@ from pathlib import Path
 
 import numpy as np
 
+from .quality import LID_CLEARANCE_GOOD, LID_CLEARANCE_MIN  # noqa: F401 (the lid rule)
+
 LOG = logging.getLogger(__name__)
 
 
 class MeshError(ValueError):
     """A hull mesh cannot be built or read."""
+
+
+#: a box is "thin" (graded edges, 2 x 2 quadrature) below this draft / panel size
+THIN_DRAFT_RATIO = 0.5
+#: "auto" uses a lid when the first irregular frequency is below this times the grid's top
+IRREGULAR_MARGIN = 1.1
+#: growth ratio of the graded panels from the edges of a thin box
+EDGE_GROWTH = 1.25
+#: Capytaine's quadrature of the hull panels of a thin box
+THIN_QUADRATURE = "Gauss-Legendre 2"
+#: Shortest resolved wavelength, in maximal panel radii (Capytaine warns below 8).
+RESOLVED_WAVELENGTH_RADII = 4.0
+#: The same for a thin box (THIN_DRAFT_RATIO): its damping at short waves
+#: is not attenuated by exp(-2 k T) (the plate: B at 2.4 rad/s 10 % of its peak, paper_barge
+#: 0.6 %), and with 4 radii A and B are not consistent above ~1.3 rad/s (Ogilvie: the A_inf
+#: that A(omega) implies drifts by 10 % at 1.6 rad/s, 55 % at 2.4 rad/s); Capytaine's rule
+THIN_RESOLVED_WAVELENGTH_RADII = 8.0
+
+
+def irregular_frequency(length: float, breadth: float, draft: float, g: float) -> float:
+    """First irregular frequency (rad/s) of a box L x B x T (the waterplane dimensions).
+
+    The irregular frequencies of the source formulation are the eigenfrequencies of
+    the interior problem (phi = 0 on the wetted surface, omega^2 phi = g phi_z on the
+    interior waterplane); for a box the first is the (1, 1) mode
+    phi = sin(pi x / L) sin(pi y / B) sinh(k (z + T)):
+
+        omega^2 = g k coth(k T),   k = pi sqrt(1 / L^2 + 1 / B^2).
+
+    paper_barge 1.35 rad/s (B dips seen at 1.4-1.6 rad/s without a lid), vlfs_plate
+    4.43 rad/s.
+    """
+    k = math.pi * math.hypot(1.0 / length, 1.0 / breadth)
+    return math.sqrt(g * k / math.tanh(k * draft))
+
+
+def graded_nodes(length: float, h_max: float, h_edge: float | None = None,
+                 growth: float = EDGE_GROWTH, ends=(True, True)) -> np.ndarray:
+    """Nodes 0 ... length with panels of ``h_edge`` at the ``ends`` marked True, growing
+    by ``growth`` up to ``h_max`` (uniform in between); uniform ``h_max`` without h_edge."""
+    if h_edge is None or h_edge >= h_max:
+        return np.linspace(0.0, length, max(1, math.ceil(length / h_max)) + 1)
+    sizes, h = [], h_edge
+    while h < h_max:
+        sizes.append(h)
+        h *= growth
+    layer = np.cumsum([0.0] + sizes)
+    n_ends = int(bool(ends[0])) + int(bool(ends[1]))
+    rest = length - n_ends * layer[-1]
+    if rest <= 0:
+        return np.linspace(0.0, length, max(1, math.ceil(length / h_edge)) + 1)
+    mid = np.linspace(0.0, rest, max(1, math.ceil(rest / h_max)) + 1)
+    lo = layer if ends[0] else np.zeros(1)
+    parts = [lo, lo[-1] + mid[1:]]
+    if ends[1]:
+        parts.append(length - layer[::-1][1:])
+    return np.concatenate(parts)
+
+
+@dataclass(frozen=True)
+class MeshPlan:
+    """How a case's hull is panelled and whether it gets a lid (:func:`mesh_plan`)."""
+
+    panel_size: float | None        # interior panel size (m); None: a mesh file's own
+    lid: bool
+    edge_panel_size: float | None   # graded towards the edges (thin box), else None
+    quadrature: str | None          # Capytaine quadrature of the hull panels, else None
+    omega_irregular: float          # first irregular frequency estimate (rad/s)
+    omega_top: float                # top of the frequency grid the decision used (rad/s)
+    lid_clearance: float            # draft / panel size of the lid
+    lid_setting: object             # the case's hydro.lid
+    reason: str
+
+    @property
+    def thin(self) -> bool:
+        """A thin box: graded edges and the 2 x 2 quadrature."""
+        return self.edge_panel_size is not None
+
+    @property
+    def legacy(self) -> bool:
+        """The panelling of every database before these choices (uniform, with a lid)."""
+        return self.lid and self.edge_panel_size is None and self.quadrature is None
+
+    @property
+    def lid_too_close(self) -> bool:
+        """A lid closer to the bottom than LID_CLEARANCE_MIN: refused."""
+        return self.lid and self.lid_clearance < LID_CLEARANCE_MIN
+
+    @property
+    def lid_close(self) -> bool:
+        """A lid closer than LID_CLEARANCE_GOOD: used, with a warning."""
+        return self.lid and self.lid_clearance < LID_CLEARANCE_GOOD
+
+    def key_fields(self):
+        """What a database key adds for this plan (None for the legacy panelling)."""
+        if self.legacy:
+            return None
+        out = {"lid": self.lid, "edge_panel_size": self.edge_panel_size,
+               "quadrature": self.quadrature, "plan": 1}
+        if self.thin:       # the grid of a thin box stops at 8 panel radii per wavelength
+            out["resolved_radii"] = 8.0
+        return out
+
+    def attrs(self) -> dict:
+        """Database attributes of the plan."""
+        return {"lid": int(self.lid), "lid_setting": str(self.lid_setting).lower(),
+                "lid_reason": self.reason, "omega_irregular_estimate": self.omega_irregular,
+                "lid_clearance_ratio": min(self.lid_clearance, 1e300),
+                "edge_panel_size": self.edge_panel_size or 0.0,
+                "panel_quadrature": self.quadrature or "one point (centroid)"}
+
+    def lid_error(self, draft: float) -> str:
+        """Why this lid is refused and what to do instead (for a CaseError)."""
+        alt = ("hydro.lid = false (or \"auto\")" if self.omega_irregular >= self.omega_top
+               else f"hydro.omega_max below the irregular frequency {self.omega_irregular:.3g} "
+                    f"rad/s with hydro.lid = false")
+        return (f"hydro.lid = {str(self.lid_setting).lower()}: the lid would sit {draft:g} m "
+                f"above the bottom panels of {self.panel_size:g} m (draft / panel size "
+                f"{self.lid_clearance:.3g} < {LID_CLEARANCE_MIN}): a lid that close inflates "
+                f"the damping (measured 3x for the 0.5 m plate with 3.75 m panels); allowed: "
+                f"{alt}, or panels of at most {draft / LID_CLEARANCE_GOOD:.3g} m "
+                f"(hydro.panel_size; {draft / LID_CLEARANCE_MIN:.3g} m with a warning); "
+                f"{self.reason}")
+
+    def lid_warning(self, draft: float) -> str:
+        """The warning of a lid used although close to the bottom."""
+        return (f"the lid sits {draft:g} m above bottom panels of {self.panel_size:g} m "
+                f"(draft / panel size {self.lid_clearance:.3g} < {LID_CLEARANCE_GOOD}): expect "
+                f"the damping a few % high at the top of the wave band (+6 % at 1.5 rad/s, "
+                f"+30 % at 2 rad/s measured at 0.5); panels of at most "
+                f"{draft / LID_CLEARANCE_GOOD:.3g} m avoid it")
+
+
+def _box_max_radius(length, breadth, draft, ps, edge) -> float:
+    """Largest panel half-diagonal of the (graded) box, as Capytaine's faces_radiuses."""
+    dx = np.diff(graded_nodes(length, ps, edge)).max()
+    dy = np.diff(graded_nodes(breadth / 2, ps, edge, ends=(True, False))).max()
+    dz = np.diff(graded_nodes(draft, ps if edge is None else min(ps, edge))).max()
+    return 0.5 * max(math.hypot(dx, dy), math.hypot(dx, dz), math.hypot(dy, dz))
+
+
+def mesh_plan(case, panel_size: float | None = None, omega_top: float | None = None,
+              lid=None) -> MeshPlan:
+    """The panelling and lid of a case's hull, decided before any mesh is built.
+
+    ``panel_size`` as in :func:`hull_mesh`; ``omega_top`` the top of the frequency grid
+    (default ``case.omega_max``, for a box capped at the panels' resolved frequency,
+    the rule of :func:`hydroelastic.hydrodynamics.database.resolved_omega`); ``lid``
+    overrides ``case.lid``.  A lid too close to the bottom is reported
+    (``lid_too_close``), not refused here: ``check_for_database`` refuses it.
+    """
+    setting = getattr(case, "lid", "auto") if lid is None else lid
+    w_irr = irregular_frequency(case.length, case.breadth, case.draft, case.g)
+    edge = quad = None
+    if case.mesh_file is None:
+        ps = float(case.panel_size if panel_size is None else panel_size)
+        if case.draft < THIN_DRAFT_RATIO * ps:
+            edge, quad = max(case.draft, ps / 8), THIN_QUADRATURE
+        if omega_top is None:    # the rule of database.resolved_omega
+            radii = RESOLVED_WAVELENGTH_RADII if edge is None else THIN_RESOLVED_WAVELENGTH_RADII
+            r = _box_max_radius(case.length, case.breadth, case.draft, ps, edge)
+            omega_top = min(case.omega_max, math.sqrt(2 * math.pi * case.g / (radii * r)))
+        clearance = case.draft / ps
+    else:
+        ps = None if panel_size is None else float(panel_size)
+        omega_top = case.omega_max if omega_top is None else omega_top
+        clearance = math.inf if ps is None else case.draft / ps  # else checked on the mesh
+    inside = w_irr < IRREGULAR_MARGIN * omega_top
+    where = (f"first irregular frequency {w_irr:.3g} rad/s (box formula) "
+             f"{'inside' if inside else 'above'} the grid (top {omega_top:.3g} rad/s)")
+    if setting is True or setting is False:
+        use, reason = bool(setting), f"hydro.lid = {str(setting).lower()}; {where}"
+        if not use and inside:
+            LOG.warning("%s: no lid although the %s: expect irregular-frequency spikes in "
+                        "the damping there", case.name, where)
+    elif setting == "auto":
+        use, reason = inside, f"hydro.lid = auto: {where}"
+    else:
+        raise MeshError(f"hydro.lid = {setting!r}; allowed: 'auto', true, false")
+    return MeshPlan(ps, use, edge, quad, w_irr, float(omega_top), clearance, setting, reason)
 
 
 @dataclass
@@ -92,7 +293,8 @@ def _check_panel_size(panel_size, what="panel_size"):
 
 
 def box_mesh(length: float, breadth: float, draft: float, panel_size: float,
-             x_aft: float = 0.0, lid: bool = True) -> HullMesh:
+             x_aft: float = 0.0, lid: bool = True, edge_panel_size: float | None = None,
+             quadrature: str | None = None) -> HullMesh:
     """Immersed rectangular barge (no top face) with an exact interior lid.
 
     Parameters
@@ -105,6 +307,12 @@ def box_mesh(length: float, breadth: float, draft: float, panel_size: float,
         x of the aft end (m).
     lid : bool
         Add the interior lid at z = 0.
+    edge_panel_size : float, optional
+        Grade the panels from this size at the edges (the ends, the sides and the
+        draft) up to ``panel_size`` (ratio :data:`EDGE_GROWTH`); None: uniform
+        panels (``cpt.mesh_parallelepiped``, as every database before).
+    quadrature : str, optional
+        Capytaine quadrature of the hull panels (e.g. "Gauss-Legendre 2").
     """
     import capytaine as cpt
     from capytaine.meshes.meshes import Mesh
@@ -112,6 +320,17 @@ def box_mesh(length: float, breadth: float, draft: float, panel_size: float,
     for name, v in (("length", length), ("breadth", breadth), ("draft", draft)):
         if not (v > 0 and math.isfinite(v)):
             raise MeshError(f"box {name} = {v!r} must be a positive finite length (m)")
+    if edge_panel_size is not None or quadrature is not None:
+        edge = None if edge_panel_size is None else _check_panel_size(edge_panel_size,
+                                                                      "edge_panel_size")
+        mesh, lid_mesh, res = _graded_box(length, breadth, draft, ps, x_aft, lid, edge,
+                                          quadrature)
+        LOG.info("graded box mesh %.4g x %.4g x %.4g m, panels %.4g m (edges %s m, "
+                 "quadrature %s): %d hull panels (%d x %d x %d), %d lid panels", length,
+                 breadth, draft, ps, edge, quadrature, mesh.nb_faces, *res,
+                 0 if lid_mesh is None else lid_mesh.nb_faces)
+        return HullMesh(mesh, lid_mesh, ps, "parametric box", True,
+                        {"resolution": res, "edge_panel_size": edge, "quadrature": quadrature})
     nx = max(1, math.ceil(length / ps))
     ny = max(1, math.ceil(breadth / 2 / ps))          # per half
     nz = max(1, math.ceil(draft / ps))
@@ -137,6 +356,55 @@ def box_mesh(length: float, breadth: float, draft: float, panel_size: float,
              "%d lid panels", length, breadth, draft, ps, mesh.nb_faces, nx, 2 * ny, nz,
              0 if lid_mesh is None else lid_mesh.nb_faces)
     return HullMesh(mesh, lid_mesh, ps, "parametric box", True, info)
+
+
+def _grid_panels(P: np.ndarray, outward) -> tuple[np.ndarray, np.ndarray]:
+    """Quadrilaterals of a vertex grid P (n1, n2, 3), oriented with normals along ``outward``."""
+    n1, n2 = P.shape[:2]
+    idx = np.arange(n1 * n2).reshape(n1, n2)
+    faces = np.column_stack([idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(),
+                             idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()])
+    v = P.reshape(-1, 3)
+    n = np.cross(v[faces[:, 2]] - v[faces[:, 0]], v[faces[:, 3]] - v[faces[:, 1]])
+    if np.dot(n.sum(axis=0), outward) < 0:
+        faces = faces[:, ::-1]
+    return v, faces
+
+
+def _graded_box(length, breadth, draft, panel_size, x_aft, lid, edge, quadrature):
+    """The y <= 0 half of a box graded towards its edges (and its lid), as Mesh objects."""
+    import capytaine as cpt
+    from capytaine.meshes.meshes import Mesh
+    xs = x_aft + graded_nodes(length, panel_size, edge)
+    ys = -breadth / 2 + graded_nodes(breadth / 2, panel_size, edge, ends=(True, False))
+    zs = -draft + graded_nodes(draft, panel_size if edge is None else min(panel_size, edge))
+    grids = []
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    grids.append((np.stack([X, Y, np.full_like(X, -draft)], -1), (0, 0, -1)))      # bottom
+    X, Z = np.meshgrid(xs, zs, indexing="ij")
+    grids.append((np.stack([X, np.full_like(X, -breadth / 2), Z], -1), (0, -1, 0)))  # side
+    for x_end, sign in ((xs[0], -1), (xs[-1], 1)):                                 # ends
+        Y, Z = np.meshgrid(ys, zs, indexing="ij")
+        grids.append((np.stack([np.full_like(Y, x_end), Y, Z], -1), (sign, 0, 0)))
+    verts, faces, off = [], [], 0
+    for P, outward in grids:
+        v, f = _grid_panels(P, outward)
+        verts.append(v)
+        faces.append(f + off)
+        off += len(v)
+    half = Mesh(np.vstack(verts), np.vstack(faces).tolist(), name="box_half",
+                auto_clean=True, auto_check=False)
+    if quadrature:
+        half = half.with_quadrature(quadrature)
+    mesh = cpt.ReflectionSymmetricMesh(half, plane="xOz", name="box")
+    lid_mesh = None
+    if lid:
+        X, Y = np.meshgrid(xs, ys, indexing="ij")
+        v, f = _grid_panels(np.stack([X, Y, np.zeros_like(X)], -1), (0, 0, -1))
+        lid_mesh = cpt.ReflectionSymmetricMesh(
+            Mesh(v, f.tolist(), name="box_lid_half", auto_clean=False, auto_check=False),
+            plane="xOz", name="box_lid")
+    return mesh, lid_mesh, (len(xs) - 1, 2 * (len(ys) - 1), len(zs) - 1)
 
 
 def waterline_lid(mesh, panel_size: float):
@@ -257,6 +525,7 @@ def load_hull_mesh(path, file_format: str, scale: float = 1.0, lid: bool = True,
         if lid_mesh is None:
             LOG.warning("mesh %s: no interior waterplane found; no lid", path.name)
     info = {"symmetry_mismatch_m": mismatch, "median_panel_radius_m": radius,
+            "lid_panel_size": (2 * (2 * radius) if lid_panel_size is None else lps) if lid else None,
             "volume_m3": float(mesh.volume)}
     LOG.info("mesh %s x %.4g: %d immersed panels (median diameter %.3g m, symmetric %s, "
              "half mismatch %s m), %d lid panels, volume %.6g m3", path.name, scale,
@@ -265,8 +534,9 @@ def load_hull_mesh(path, file_format: str, scale: float = 1.0, lid: bool = True,
     return HullMesh(mesh, lid_mesh, 2 * radius, str(path), symmetric, info)
 
 
-def hull_mesh(case, panel_size: float | None = None, lid: bool = True) -> HullMesh:
-    """The immersed hull mesh of a case, full scale, with a lid for the irregular frequencies.
+def hull_mesh(case, panel_size: float | None = None, lid: bool | None = None,
+              plan: MeshPlan | None = None) -> HullMesh:
+    """The immersed hull mesh of a case, full scale, with a lid where the plan puts one.
 
     Parameters
     ----------
@@ -274,16 +544,26 @@ def hull_mesh(case, panel_size: float | None = None, lid: bool = True) -> HullMe
     panel_size : float, optional
         Panel size (m) of the parametric barge (default ``case.panel_size``);
         for a mesh file it sets the lid's panel size only.
-    lid : bool
-        Add the interior lid (default True; False only to demonstrate the
-        irregular frequencies).
+    lid : bool, optional
+        Force the interior lid on or off (False to demonstrate the irregular
+        frequencies); default: the plan's.
+    plan : MeshPlan, optional
+        Default :func:`mesh_plan` of the case and panel size: the lid (``hydro.lid``)
+        and, for a thin box, graded edges and the 2 x 2 quadrature.
 
     Returns
     -------
-    HullMesh
+    HullMesh (``info["plan"]`` holds the plan)
     """
+    plan = plan or mesh_plan(case, panel_size)
+    use_lid = plan.lid if lid is None else bool(lid)
     if case.mesh_file is None:
         ps = case.panel_size if panel_size is None else panel_size
-        return box_mesh(case.length, case.breadth, case.draft, ps, x_aft=case.x_aft, lid=lid)
-    return load_hull_mesh(case.mesh_file, case.mesh_format, case.mesh_scale, lid=lid,
-                          lid_panel_size=panel_size)
+        hull = box_mesh(case.length, case.breadth, case.draft, ps, x_aft=case.x_aft,
+                        lid=use_lid, edge_panel_size=plan.edge_panel_size,
+                        quadrature=plan.quadrature)
+    else:
+        hull = load_hull_mesh(case.mesh_file, case.mesh_format, case.mesh_scale, lid=use_lid,
+                              lid_panel_size=panel_size)
+    hull.info["plan"] = plan
+    return hull

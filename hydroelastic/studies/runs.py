@@ -9,6 +9,7 @@ never sees any of the physics used here.
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from dataclasses import dataclass, field
@@ -50,6 +51,8 @@ class WaveRun:
     phases: dict = field(default_factory=dict)       # name -> TD phase (deg, vs the crest)
     reference_phases: dict = field(default_factory=dict)   # name -> FD phase (deg)
     dataset: object = None             # the self-describing Dataset (hydroelastic.results)
+    wave_amplitude: float = math.nan   # A (m) of the run
+    harmonics: list = field(default_factory=list)     # rows of harmonic_table
 
     def error(self, name, j):
         return self.amplitudes[name][j] / self.reference[name][j] - 1
@@ -66,28 +69,114 @@ def _fits(t, Y, omega):
     return np.array(a), np.array(p), all(ok)
 
 
+def with_froude_krylov(case, froude_krylov: str | None):
+    """The case with ``hydro.froude_krylov`` set (None: as it is); its FMUs (a nonlinear
+    case's Hydro FMU carries the hull panels) are prepared apart from the linear ones."""
+    from ..case import FROUDE_KRYLOV, resolve
+    case = resolve(case)
+    if froude_krylov is None or froude_krylov == case.froude_krylov:
+        return case
+    if froude_krylov not in FROUDE_KRYLOV:
+        raise ValueError(f"froude_krylov = {froude_krylov!r}; allowed: "
+                         f"{', '.join(FROUDE_KRYLOV)}")
+    return dataclasses.replace(case, froude_krylov=froude_krylov)
+
+
+def wave_amplitude(case, lambda_over_L: float, amplitude=None, steepness=None) -> float:
+    """A (m) of a run: ``amplitude``, or ``steepness`` H / lambda (A = steepness lambda / 2,
+    lambda = lambda_over_L L), or the case's ``waves.amplitude``."""
+    if amplitude is not None and steepness is not None:
+        raise ValueError("give the wave amplitude or the steepness, not both")
+    if steepness is not None:
+        if not (0 < steepness < 1 / 7):
+            raise ValueError(f"steepness H/lambda = {steepness}; allowed: 0 < H/lambda < 1/7 "
+                             f"(the breaking limit)")
+        return 0.5 * float(steepness) * lambda_over_L * case.length
+    if amplitude is not None:
+        if not (amplitude > 0 and math.isfinite(amplitude)):
+            raise ValueError(f"wave amplitude = {amplitude} m must be > 0")
+        return float(amplitude)
+    return float(case.wave_amplitude)
+
+
+#: per process: (case key, basis) -> the still-water equilibrium w of a nonlinear case
+_STILL_WATER: dict = {}
+
+
+def still_water_start(p) -> dict:
+    """Structure parameters that start a run of the modal structure with the nonlinear
+    Froude-Krylov model from its still-water equilibrium (``q_start``: heave, trim and
+    the elastic deflection under weight and buoyancy, :func:`still_water_equilibrium`);
+    {} for a linear case, the FE structure (it starts undeflected) or a hull whose
+    weight balances its buoyancy section by section (paper_barge)."""
+    case = p.case
+    if case.froude_krylov != "nonlinear" or p.structure != "modal":
+        return {}
+    key = (case.key(), p.basis)
+    if key not in _STILL_WATER:
+        _STILL_WATER[key] = still_water_equilibrium(case, p.basis, p.database)
+    w = _STILL_WATER[key]
+    return {} if w is None else {f"q_start[{i + 1}]": float(v) for i, v in enumerate(w)}
+
+
+def still_water_equilibrium(case, basis: str, database, *, tol: float = 1e-9):
+    """The interface displacements w of the hull at rest in calm water under the nonlinear
+    hydrostatics and its weight (:func:`fmus.hydro.froude_krylov.static_equilibrium`
+    with the structure's stiffness), or None when the still-water load g int (rho A - m)
+    phi_i dx vanishes (within ``tol`` of the weight)."""
+    from fmus.hydro.froude_krylov import FroudeKrylovLoads, static_equilibrium
+    from ..build import froude_krylov_data, still_water_loads
+    from ..structure import structure_from_case
+    if basis != "modal":
+        raise ValueError(f"still_water_equilibrium: the modal basis (the structure's "
+                         f"stiffness on the interface dofs), not {basis!r}")
+    weight, buoyancy = still_water_loads(case, basis)
+    if np.max(np.abs(weight + buoyancy)) <= tol * np.max(np.abs(weight)):
+        return None
+    dofs = [str(d) for d in database["radiating_dof"].values]
+    cfg, d = froude_krylov_data(case, basis, database, dofs)
+    loads = FroudeKrylovLoads(d["fk_triangles"], d["fk_basis_x"], d["fk_basis"], rho=cfg["rho"],
+                              g=cfg["g"], x_ref=cfg["x_ref"],
+                              depth=math.inf if cfg["depth"] is None else cfg["depth"],
+                              still_water_load=d["fk_weight"] + d["fk_buoyancy"])
+    K = structure_from_case(case, "modal", basis, hydrostatics=False).K_struct
+    w, res = static_equilibrium(loads, K)
+    LOG.info("%s: still-water equilibrium heave %.4g m, pitch %.4g rad (residual %.3g N)",
+             case.name, w[0], w[1], res)
+    return w
+
+
 def wave_system(case, structure: str, lambda_over_L: float, *, dt=None, periods=PERIODS,
                 n_steps=None, scheme: Scheme | str | None = None, prepared=None,
-                hydro_parameters=None, structure_parameters=None):
+                hydro_parameters=None, structure_parameters=None, amplitude=None,
+                steepness=None, froude_krylov=None):
     """The coupled System of a regular head wave of length lambda_over_L * L.
 
     Returns ``(system, prepared, omega)``; ``n_steps`` (if given) overrides
-    ``periods``.  :func:`wave_run` runs this system; ``hydroelastic.export``
-    writes it for other simulators.
+    ``periods``.  The wave amplitude is ``amplitude`` (m), or ``steepness`` (H /
+    lambda), or the case's (:func:`wave_amplitude`); ``froude_krylov`` ("linear",
+    "nonlinear", None: the case's ``hydro.froude_krylov``) selects the Hydro FMU's
+    Froude-Krylov model (docs/nonlinear-loads.md).  :func:`wave_run` runs this
+    system; ``hydroelastic.export`` writes it for other simulators.
     """
-    p = prepared or prepare(case, structure)
+    p = prepared or prepare(with_froude_krylov(case, froude_krylov), structure)
     case = p.case
+    if froude_krylov is not None and froude_krylov != case.froude_krylov:
+        raise ValueError(f"froude_krylov = {froude_krylov!r}, but the prepared case has "
+                         f"hydro.froude_krylov = {case.froude_krylov!r}")
     omega = case.wave_frequency(lambda_over_L)
     T = 2 * math.pi / omega
     h = T / STEPS_PER_PERIOD if dt is None else float(dt)
     if n_steps is None:
         n_steps = int(math.ceil(periods * T / h))
-    hp = dict(wave_frequency=omega, wave_amplitude=case.wave_amplitude, ramp_time=3 * T)
+    hp = dict(wave_frequency=omega, ramp_time=3 * T,
+              wave_amplitude=wave_amplitude(case, lambda_over_L, amplitude, steepness))
     hp.update(hydro_parameters or {})
+    sp = dict(still_water_start(p), **(structure_parameters or {}))
     system = coupled_system(p.structure_fmu, p.hydro_fmu, step_size=h,
                             stop_time=int(n_steps) * h, scheme=named_scheme(scheme),
-                            hydro_parameters=hp,
-                            structure_parameters=structure_parameters,
+                            hydro_parameters=hp, structure_parameters=sp or None,
+                            froude_krylov=case.froude_krylov == "nonlinear",
                             name=f"{case.name}_{structure}")
     return system, p, omega
 
@@ -130,17 +219,22 @@ def reference_amplitudes(fd, case, basis: str, k: int = 0):
 
 def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PERIODS,
              scheme: Scheme | str | None = None, prepared=None, out_dir=None, progress=None,
-             hydro_parameters=None, structure_parameters=None) -> WaveRun:
-    """Regular head wave of length lambda_over_L * L, amplitude from the case."""
-    p = prepared or prepare(case, structure)
+             hydro_parameters=None, structure_parameters=None, amplitude=None,
+             steepness=None, froude_krylov=None) -> WaveRun:
+    """Regular head wave of length lambda_over_L * L, amplitude from the case (or
+    ``amplitude`` m, or ``steepness`` H / lambda); ``froude_krylov`` as
+    :func:`wave_system`.  The run's ``harmonics`` hold :func:`harmonic_table`."""
+    p = prepared or prepare(with_froude_krylov(case, froude_krylov), structure)
     omega = p.case.wave_frequency(lambda_over_L)
-    check_run(p.case, structure, p.database, [omega], dt, periods,
+    A = wave_amplitude(p.case, lambda_over_L, amplitude, steepness)
+    case = dataclasses.replace(p.case, wave_amplitude=A)     # the scales of this run
+    check_run(case, structure, p.database, [omega], dt, periods,
               scheme_name(named_scheme(scheme)))
     system, p, omega = wave_system(case, structure, lambda_over_L, dt=dt, periods=periods,
                                    scheme=scheme, prepared=p,
                                    hydro_parameters=hydro_parameters,
-                                   structure_parameters=structure_parameters)
-    case = p.case
+                                   structure_parameters=structure_parameters, amplitude=A,
+                                   froude_krylov=froude_krylov)
     h = system.step_size
     stem = f"{case.name}_{structure}_lol{lambda_over_L:.3f}"
     try:
@@ -157,7 +251,8 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
     reference, reference_phases = reference_amplitudes(fd, case, p.basis)
     run = WaveRun(case.name, structure, lambda_over_L, omega, h, ds, xs,
                   amplitudes=amplitudes, reference=reference, settled=settled,
-                  phases=phases, reference_phases=reference_phases)
+                  phases=phases, reference_phases=reference_phases, wave_amplitude=A)
+    run.harmonics = harmonic_table(case, run)
     run.dataset = run_dataset(case, ds, p, system, run)
     if out_dir is not None:
         write_run(run.dataset, out_dir, stem)
@@ -165,3 +260,58 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
         LOG.warning("%s %s lambda/L %.3f: amplitudes not settled after %d periods",
                     case.name, structure, lambda_over_L, periods)
     return run
+
+
+def harmonics(t, y, omega: float, n: int = 3, periods: int = 4) -> dict:
+    """Mean, harmonics 1..n and peaks of a steady periodic signal over its last ``periods``
+    whole periods: the least-squares fit y = c + sum_m a_m cos(m omega t + phase_m)
+    (orthogonal over whole periods), and max y, min y over the same window."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    T = 2 * math.pi / omega
+    sel = t >= t[-1] - periods * T - 1e-9 * T
+    ts, ys = t[sel], y[sel]
+    cols = [np.ones_like(ts)]
+    for m in range(1, n + 1):
+        cols += [np.cos(m * omega * ts), np.sin(m * omega * ts)]
+    coef = np.linalg.lstsq(np.column_stack(cols), ys, rcond=None)[0]
+    out = dict(mean=float(coef[0]), max=float(ys.max()), min=float(ys.min()))
+    for m in range(1, n + 1):
+        a, b = coef[2 * m - 1], coef[2 * m]
+        out[f"h{m}"] = float(math.hypot(a, b))
+        out[f"phase{m}"] = math.degrees(math.atan2(-b, a))
+    return out
+
+
+def harmonic_table(case, run, n: int = 3, periods: int = 4) -> list[dict]:
+    """Nonlinear response of a run per signal (heave, pitch, the VBM at every output
+    section): the wave amplitude A, the mean, harmonics 1..n (amplitude, phase in degrees
+    relative to the crest at midship), the peaks max and min, ``still_water`` the value at
+    the start (before the waves: the still-water equilibrium the run starts from, 0 for
+    a hull floating level or an FE structure, which starts undeflected) and, for the VBM
+    (sagging positive), the wave-induced peaks sag = max M - M_still_water and hog =
+    M_still_water - min M (NaN for heave and pitch), each also divided by its scale of
+    docs/conventions.md section 6 (the first harmonic / scale is the RAO at this
+    amplitude)."""
+    ds, omega = run.results, run.omega
+    t = ds["time"].values
+    sc = case.scales()
+    signals = [("heave", ds["structure.q[1]"].values, sc["heave"]),
+               ("pitch", ds["structure.q[2]"].values,
+                case.wave_amplitude * case.wave_number(omega))]
+    signals += [(f"M@{x / case.length:.3f}", ds[f"structure.M[{j + 1}]"].values, sc["M"])
+                for j, x in enumerate(case.x_sections)]
+    rows = []
+    for name, y, scale in signals:
+        hm = harmonics(t, y, omega, n, periods)
+        row = dict(structure=run.structure, signal=name, lambda_over_L=run.lambda_over_L,
+                   omega=omega, wave_amplitude=case.wave_amplitude, mean=hm["mean"])
+        for m in range(1, n + 1):
+            row[f"h{m}"], row[f"phase{m}"] = hm[f"h{m}"], hm[f"phase{m}"]
+        vbm, y0 = name.startswith("M@"), float(y[0])
+        row.update(max=hm["max"], min=hm["min"], still_water=y0,
+                   sag=hm["max"] - y0 if vbm else math.nan,
+                   hog=y0 - hm["min"] if vbm else math.nan)
+        row.update({f"{k}_nd": row[k] / scale for k in ("mean", *[f"h{m}" for m in
+                    range(1, n + 1)], "max", "min", "still_water", "sag", "hog")})
+        rows.append(row)
+    return rows

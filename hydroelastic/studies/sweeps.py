@@ -13,6 +13,7 @@ import logging
 import math
 import os
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -25,7 +26,8 @@ from .checks import check_run
 from .journal import point_key
 from .pool import run_jobs
 from .prepare import prepare
-from .runs import PERIODS, reference_amplitudes, steady_amplitudes, wave_run, wave_system
+from .runs import (PERIODS, reference_amplitudes, steady_amplitudes, wave_amplitude, wave_run,
+                   wave_system, with_froude_krylov)
 
 LOG = logging.getLogger(__name__)
 
@@ -36,15 +38,16 @@ RADIATION = {"convolution": 0, "state-space": 1, "state_space": 1}
 def _rao_job(job):
     """One RAO point: the co-simulation and its amplitude fits (no FD reference)."""
     t0 = time.perf_counter()
-    case, structure, lol, dt, periods, radiation, build_dir, coarse = job
+    case, structure, lol, dt, periods, radiation, build_dir, coarse, amp = job
     p = prepare(case, structure, build_dir, coarse=coarse)
     case = p.case
     hp = {"radiation_model": RADIATION[radiation]} if radiation != "convolution" else None
+    A = wave_amplitude(case, lol, **amp)
     system, p, omega = wave_system(case, structure, lol, dt=dt, periods=periods, prepared=p,
-                                   hydro_parameters=hp)
+                                   hydro_parameters=hp, amplitude=A)
     ds = run_master(system)
     amps, phases, settled = steady_amplitudes(ds, case, p.basis, omega)
-    return dict(structure=structure, lambda_over_L=lol, omega=omega,
+    return dict(structure=structure, lambda_over_L=lol, omega=omega, wave_amplitude=A,
                 step_size=system.step_size, settled=settled,
                 amplitudes={k: v.tolist() for k, v in amps.items()},
                 phases={k: v.tolist() for k, v in phases.items()},
@@ -53,7 +56,8 @@ def _rao_job(job):
 
 def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: int = 2,
               scheduler=None, radiation: str = "convolution", build_dir=None,
-              progress=None, journal=None, coarse: bool = False) -> list:
+              progress=None, journal=None, coarse: bool = False, amplitude=None,
+              steepness=None, froude_krylov=None) -> list:
     """RAO points over lambda/L: the co-simulations on the pool, the FD reference beside.
 
     Returns one dict per (structure, lambda/L): ``structure``, ``lambda_over_L``,
@@ -70,10 +74,21 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
     journal : hydroelastic.studies.journal.Journal, optional
         Every finished point is appended to it at once; points already in it
         are not run again (``hydroelastic rao --resume``).
+    amplitude, steepness : float, optional
+        The wave amplitude A (m), or the steepness H / lambda (A = steepness lambda /
+        2 at each point); default the case's (row ``wave_amplitude``; the amplitudes
+        of a row are at its A, the reference is the linear response to it).
+    froude_krylov : {"linear", "nonlinear"}, optional
+        The Hydro FMU's Froude-Krylov model (default the case's
+        ``hydro.froude_krylov``; docs/nonlinear-loads.md).
     """
     if radiation not in RADIATION:
         raise ValueError(f"radiation = {radiation!r}; allowed: convolution, state-space")
-    case = resolve(case)
+    case = with_froude_krylov(case, froude_krylov)
+    amp = dict(amplitude=amplitude, steepness=steepness)
+    for lol in lambdas:
+        wave_amplitude(case, float(lol), **amp)        # a bad amplitude fails before any run
+    per_unit = None if amplitude is None and steepness is None else 1.0
     periods = PERIODS if periods is None else periods
     lambdas = [float(v) for v in lambdas]
     refs = {}
@@ -81,24 +96,44 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
         p = prepare(case, s, build_dir, coarse=coarse)
         omegas = [case.wave_frequency(lol) for lol in lambdas]
         check_run(case, s, p.database, omegas, dt, periods, "gauss-seidel")
-        fd = response(case, s, p.database, omegas)
+        fd = response(case, s, p.database, omegas,
+                      amplitude=case.wave_amplitude if per_unit is None else 1.0)
         refs[s] = fd
-    jobs = [(case, s, lol, dt, periods, radiation, build_dir, coarse) for s in structures
+    jobs = [(case, s, lol, dt, periods, radiation, build_dir, coarse, amp) for s in structures
             for lol in lambdas]
     weight = {"fem": 4.0}
     rows = run_jobs(_rao_job, jobs, scheduler=scheduler, processes=processes,
                     progress=progress, journal=journal,
                     key=lambda j: point_key(study="rao", case=case.key(), structure=j[1],
                                             lambda_over_L=j[2], dt=j[3], periods=j[4],
-                                            radiation=j[5], coarse=j[7]),
+                                            radiation=j[5], coarse=j[7],
+                                            **{k: v for k, v in j[8].items() if v is not None}),
                     cost=lambda j: weight.get(j[1], 1.0) / math.sqrt(j[2]))
     for row in rows:
         fd = refs[row["structure"]]
         k = lambdas.index(row["lambda_over_L"])
         amp, ph = reference_amplitudes(fd, case, basis_of(row["structure"]), k)
+        A = row.setdefault("wave_amplitude", case.wave_amplitude)
+        if per_unit is not None:                  # linear: the response to A = 1, times A
+            amp = {key: v * A for key, v in amp.items()}
         row["reference"] = {key: v.tolist() for key, v in amp.items()}
         row["reference_phases"] = {key: v.tolist() for key, v in ph.items()}
     return rows
+
+
+def at_case_amplitude(case, rows) -> list[dict]:
+    """The rows with their amplitudes scaled to the case's ``waves.amplitude`` (what
+    :func:`hydroelastic.results.rao_dataset` normalises by): the same nondimensional RAOs
+    (response / A of each row)."""
+    out = []
+    for r in rows:
+        f = case.wave_amplitude / r.get("wave_amplitude", case.wave_amplitude)
+        if f == 1:
+            out.append(r)
+            continue
+        out.append(dict(r, **{k: {q: (np.asarray(v) * f).tolist() for q, v in r[k].items()}
+                              for k in ("amplitudes", "reference") if k in r}))
+    return out
 
 
 def rao_table(case, rows, reference_only: bool = False) -> list[dict]:
@@ -112,14 +147,19 @@ def rao_table(case, rows, reference_only: bool = False) -> list[dict]:
     column's unit.  ``reference_only``: rows with the reference alone (``reference.csv``,
     no suffix)."""
     table = []
+    amplitudes = any(r.get("wave_amplitude", case.wave_amplitude) != case.wave_amplitude
+                     for r in rows)
     for r in rows:
         d = dict(structure=r["structure"], lambda_over_L=r["lambda_over_L"], omega=r["omega"])
+        if amplitudes:        # a run at another amplitude: its A, and its scales
+            d["wave_amplitude"] = r["wave_amplitude"]
+        case_r = replace(case, wave_amplitude=r.get("wave_amplitude", case.wave_amplitude))
         if reference_only:
-            _rao_columns(case, d, r["omega"], r["reference"], r["reference_phases"], "")
+            _rao_columns(case_r, d, r["omega"], r["reference"], r["reference_phases"], "")
         else:
             d.update(step_size=r["step_size"], settled=r["settled"])
-            _rao_columns(case, d, r["omega"], r["amplitudes"], r.get("phases", {}), "")
-            _rao_columns(case, d, r["omega"], r["reference"], r.get("reference_phases", {}),
+            _rao_columns(case_r, d, r["omega"], r["amplitudes"], r.get("phases", {}), "")
+            _rao_columns(case_r, d, r["omega"], r["reference"], r.get("reference_phases", {}),
                          "_fd")
         table.append(d)
     return _ordered(table)
@@ -163,6 +203,8 @@ def rao_units(column: str) -> str:
         return "rad/s"
     if column == "step_size":
         return "s"
+    if column == "wave_amplitude":
+        return "m"
     return "deg" if "_phase" in column else "-"
 
 

@@ -1,0 +1,492 @@
+"""Weakly nonlinear Froude-Krylov and hydrostatic loads on the instantaneous wetted hull.
+
+The incident-wave (Froude-Krylov) and hydrostatic pressure of the undisturbed
+linear wave field is integrated over the hull as it is at time t, moved by the
+structure and cut at the incident wave surface (docs/nonlinear-loads.md);
+radiation and diffraction stay linear, from the database, as in WEC-Sim's
+``nonlinearHydro``.  numpy only (part of the FMU runtime).
+
+Geometry.  The hull is a set of flat triangles (the immersed BEM mesh, quads
+split in two, closed at z = D - T by a deck, :func:`with_deck`).  Every point
+moves vertically with the interface basis (docs/conventions.md section 4):
+
+    z'(x, y, z) = z + d(x),     d(x) = sum_i phi_i(x) w_i,
+
+so x, y and the projected area n_z dS of every panel do not change.  Above
+the calm waterline the hull is wall-sided (the waterline extruded up to the
+deck): a vertical wall has n_z = 0 and no vertical load, so it is not meshed.
+
+Waves (docs/conventions.md section 2).  Component k (amplitude a_k, frequency
+omega_k, phase phase_k, wave number k_k from omega^2 = g k tanh(k h)) of heading
+beta, with xi = (x - x_ref) cos beta + y sin beta and r(t) the start ramp:
+
+    A_k(x, y, t) = r(t) a_k cos(omega_k t + phase_k - k_k xi),   eta = sum_k A_k.
+
+Pressure, p = rho g P with, on the wetted part z' <= eta,
+
+    P = sum_k A_k Z_k(zeta) - z',    Z_k(zeta) = cosh(k_k (zeta + h)) / cosh(k_k h)
+                                              (= exp(k_k zeta) in deep water),
+
+and the stretching of the linear profile above the mean free surface:
+
+- ``"extrapolation"`` (the default): zeta = min(z', 0): the linear pressure
+  below z = 0, and above it its hydrostatic continuation P = eta - z' (linear
+  extrapolation); a hull held still sees the linear field wherever it is wet
+  below z = 0, so a wall-sided hull's load stays linear;
+- ``"wheeler"``: zeta = (z' - eta) h / (h + eta) (deep water: z' - eta), the
+  profile stretched so that its top follows the surface (Wheeler 1970).
+
+Both vanish at z' = eta and agree to first order in the wave amplitude.
+
+Wetted surface.  s = z' - eta at the vertices; a triangle with all s <= 0 is
+wet, with all s > 0 dry; a triangle with a sign change is cut along the line
+where the linear interpolation of s vanishes: its wet part is a triangle or a
+quadrilateral (two triangles).  Vectorised over all triangles.
+
+Generalised forces (the same basis as the radiation and the structure):
+
+    F_i = - iint_wet p n_z phi_i dS
+        = - rho g sum_triangles A_z sum_q (1/3) P(x_q) phi_i(x_q),
+
+A_z the signed projected area of the triangle (n_z dS), x_q the points of the
+3-point, degree-2 rule (barycentric 2/3, 1/6, 1/6).  phi_i and d(x) are read
+from a table of the basis on a uniform grid in x (linear interpolation; the
+stations basis is exact on a grid holding its nodes), and the load is gathered
+on that grid: F = Phi_grid G, G_j = sum_q c_q h_j(x_q) with h_j the hats of
+the grid.  :meth:`FroudeKrylovLoads.loads` returns F_fk (the sum_k A_k Z_k part of
+P) and F_hs (the -z' part) separately.
+
+Still-water balance.  With ``still_water_load`` S given, F_hs is returned as
+F_hs(w, t) - F_hs(0, calm) + S, so a hull at rest in calm water has F_hs = S
+exactly (S = g int (rho A(x) - m(x)) phi_i dx, the weight and the sectional
+buoyancy: zero for a hull floating level at its draft).  The subtracted
+F_hs(0, calm) - int rho g A phi_i dx is the quadrature error of the panels'
+still-water buoyancy (F_hs(0, calm) is :attr:`FroudeKrylovLoads.still_water_panels`).
+:func:`static_equilibrium` solves K w = F_hs(w) for the hull at rest (Newton).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: the stretchings of the pressure above the mean free surface
+STRETCHINGS = ("extrapolation", "wheeler")
+#: barycentric coordinates of the 3-point degree-2 rule on a triangle (weights 1/3)
+_BARY = np.array([[2 / 3, 1 / 6, 1 / 6], [1 / 6, 2 / 3, 1 / 6], [1 / 6, 1 / 6, 2 / 3]])
+#: points x components up to which the wave phases of fixed points are tabulated
+_TABULATE = 2_000_000
+#: largest k zeta of the exponential profile (points far above the surface are dry)
+_EXP_MAX = 50.0
+
+
+class FroudeKrylovError(ValueError):
+    """Hull panels or parameters the nonlinear Froude-Krylov model cannot use."""
+
+
+def wavenumbers(omegas, g: float, depth: float = math.inf) -> np.ndarray:
+    """k (rad/m) of omega^2 = g k tanh(k h), by Newton on x = k h (deep water when
+    omega^2 h / g > 20, as :func:`hydroelastic.dispersion.wavenumber`)."""
+    w = np.atleast_1d(np.asarray(omegas, dtype=float))
+    k = w ** 2 / g
+    if math.isinf(depth):
+        return k
+    deep = k * depth > 20
+    c = w ** 2 * depth / g
+    x = np.where(c < 1, np.sqrt(np.maximum(c, 1e-300)), c)
+    for _ in range(60):
+        t = np.tanh(x)
+        step = (x * t - c) / (t + x * (1 - t * t))
+        x = x - step
+        if np.all(np.abs(step) <= 1e-15 * np.abs(x)):
+            break
+    return np.where(deep, k, x / depth)
+
+
+def triangles_of(vertices, faces) -> np.ndarray:
+    """Triangles (n, 3 vertices, xyz) of a panel mesh: quads (a, b, c, d) split into
+    (a, b, c) and (a, c, d) (same orientation), zero-area triangles dropped."""
+    v = np.asarray(vertices, dtype=float)
+    f = np.asarray(faces, dtype=int)
+    if f.ndim != 2 or f.shape[1] not in (3, 4):
+        raise FroudeKrylovError(f"faces have shape {f.shape}; expected (n, 3) or (n, 4)")
+    tri = [v[f[:, :3]]]
+    if f.shape[1] == 4:
+        tri.append(v[f[:, [0, 2, 3]]])
+    tri = np.concatenate(tri)
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    area = 0.5 * np.linalg.norm(cross, axis=1)
+    return tri[area > 1e-12 * max(float(area.max(initial=0.0)), 1e-300)]
+
+
+def projected_areas(tri) -> np.ndarray:
+    """n_z dS of triangles (right-hand rule on the vertex order), the signed area of
+    their projection on the plane z = 0."""
+    p = np.asarray(tri, dtype=float)
+    return 0.5 * ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                  - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+
+
+def _boundary_edges(tri, tol: float, shift: float):
+    """The edges (m, 2, 3) of one triangle only, p_i -> p_j in the triangle's order, with
+    the vertices merged on a grid of ``tol`` shifted by ``shift`` tol."""
+    keys = np.floor(tri.reshape(-1, 3) / tol + shift).astype(np.int64)
+    _, vid = np.unique(keys, axis=0, return_inverse=True)
+    vid = vid.reshape(-1, 3)
+    edges = np.sort(np.concatenate([vid[:, [0, 1]], vid[:, [1, 2]], vid[:, [2, 0]]]), axis=1)
+    ends = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    _, inverse, counts = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+    return ends[counts[inverse.reshape(-1)] == 1]
+
+
+def with_deck(tri, freeboard: float, tol: float | None = None) -> np.ndarray:
+    """The immersed hull (triangles below z = 0, normals out of the hull) closed by a
+    flat deck at z = freeboard.
+
+    The boundary edges of the hull (edges of one triangle only, vertices closer than
+    ``tol`` merged: default 1e-4 of the hull's size, which closes the ISSC mesh's
+    0.4 mm gap between its halves at the stem) must lie in the plane z = 0: the
+    waterline.  Each waterline edge p_i -> p_j (in its triangle's order) gives the
+    deck quad (p_j, p_i, c_i, c_j), c = the foot of p on the centre line y = 0,
+    lifted to z = freeboard: the signed trapezoids of Green's theorem, whose sum
+    is the waterplane polygon exactly, oriented up (n_z > 0).  The walls between
+    z = 0 and the deck are vertical (no vertical load) and are not meshed.
+    """
+    tri = np.asarray(tri, dtype=float)
+    if not (freeboard > 0 and math.isfinite(freeboard)):
+        raise FroudeKrylovError(f"freeboard = {freeboard!r} m must be > 0")
+    size = float(np.ptp(tri.reshape(-1, 3), axis=0).max())
+    tol = 1e-4 * size if tol is None else float(tol)
+    off = math.inf
+    for shift in (0.0, 0.5):            # a merge grid that splits no close pair
+        pts = _boundary_edges(tri, tol, shift)
+        off = float(np.abs(pts[:, :, 2]).max(initial=0.0))
+        if off <= tol:
+            break
+    if pts.size == 0:
+        raise FroudeKrylovError("the hull panels have no waterline (no boundary edge)")
+    if off > tol:
+        raise FroudeKrylovError(f"the hull panels have boundary edges off the waterline "
+                                f"(|z| up to {off:.3g} m): the immersed hull must be closed "
+                                f"below z = 0")
+    pi, pj = pts[:, 0].copy(), pts[:, 1].copy()
+    pi[:, 2] = pj[:, 2] = freeboard
+    ci, cj = pi.copy(), pj.copy()
+    ci[:, 1] = cj[:, 1] = 0.0
+    deck = np.concatenate([np.stack([pj, pi, ci], axis=1), np.stack([pj, ci, cj], axis=1)])
+    if projected_areas(deck).sum() < 0:
+        deck = deck[:, ::-1]
+    return np.concatenate([tri, deck])
+
+
+def _profile(kz, kh):
+    """Z = cosh(k (zeta + h)) / cosh(k h) from kz = k zeta and kh = k h (exp(k zeta) in
+    deep water), without overflow."""
+    e = np.exp(np.minimum(kz, _EXP_MAX))
+    if kh is None:
+        return e
+    return (e + np.exp(np.minimum(-kz - 2 * kh, _EXP_MAX))) / (1 + np.exp(-2 * kh))
+
+
+class _Grid:
+    """The basis tabulated on a uniform grid: index and weight of points, gathers."""
+
+    def __init__(self, x, phi):
+        x = np.asarray(x, dtype=float)
+        phi = np.asarray(phi, dtype=float)
+        if x.ndim != 1 or x.size < 2 or phi.shape[-1] != x.size:
+            raise FroudeKrylovError(f"basis table: x has shape {x.shape}, the basis "
+                                    f"{phi.shape}; expected (n_x,) and (n_dof, n_x)")
+        dx = (x[-1] - x[0]) / (x.size - 1)
+        if not (dx > 0 and np.allclose(np.diff(x), dx, rtol=1e-9, atol=1e-9 * abs(dx))):
+            raise FroudeKrylovError("basis table: x must be a uniform increasing grid")
+        self.x0, self.dx, self.n = float(x[0]), float(dx), x.size
+        self.phi = np.ascontiguousarray(phi)
+
+    def index(self, x):
+        """(j, f): x between grid points j and j + 1 at the fraction f (clamped)."""
+        u = np.clip((np.asarray(x, dtype=float) - self.x0) / self.dx, 0.0, self.n - 1.0)
+        j = np.minimum(u.astype(np.intp), self.n - 2)
+        return j, u - j
+
+
+class _Points:
+    """A fixed set of points: their place on the basis grid (interpolation, gathering)."""
+
+    def __init__(self, grid: _Grid, x, y, z):
+        self.grid, self.x, self.y, self.z = grid, x, y, z
+        j, f = grid.index(x)
+        self.j, self.j1, self.f0, self.f1 = j, j + 1, 1.0 - f, f
+        self._idx = None
+
+    def displacement(self, D):
+        """d(x) of the grid values D at the points."""
+        return D[self.j] * self.f0 + D[self.j1] * self.f1
+
+    def gather(self, c0, c1):
+        """G (2, n_x): the point loads c0 and c1 gathered on the grid's hats."""
+        n = self.grid.n
+        if self._idx is None:
+            self._idx = np.concatenate([self.j, self.j1, self.j + n, self.j1 + n])
+        wts = np.concatenate([c0 * self.f0, c0 * self.f1, c1 * self.f0, c1 * self.f1])
+        return np.bincount(self._idx, wts, minlength=2 * n).reshape(2, n)
+
+
+class _WavePoints:
+    """The incident components A_k at a fixed set of points (tabulated phases)."""
+
+    def __init__(self, waves, x, y):
+        self.waves = waves
+        xi = waves.xi(x, y)
+        self.xi = xi
+        self.table = None
+        if xi.size * waves.n_c <= _TABULATE:
+            arg = waves.phases[None, :] - waves.k[None, :] * xi[:, None]
+            self.table = (waves.amplitudes * np.cos(arg), waves.amplitudes * np.sin(arg))
+
+    def components(self, t: float, r: float):
+        if self.table is None:
+            return self.waves.components(t, r, self.xi)
+        c, s = self.table
+        om = self.waves.omegas * t
+        return r * (c * np.cos(om) - s * np.sin(om))
+
+
+class _Waves:
+    """The wave field of a :class:`fmus.hydro.waves.WaveField` at points (x, y)."""
+
+    def __init__(self, wave, g, depth, x_ref):
+        self.wave = wave
+        self.amplitudes = np.asarray(wave.amplitudes, dtype=float)
+        self.omegas = np.asarray(wave.omegas, dtype=float)
+        self.phases = np.asarray(wave.phases, dtype=float)
+        self.n_c = self.omegas.size
+        self.k = wavenumbers(self.omegas, g, depth)
+        self.cos_b, self.sin_b = math.cos(wave.heading), math.sin(wave.heading)
+        self.x_ref = float(x_ref)
+
+    def xi(self, x, y):
+        return (np.asarray(x, float) - self.x_ref) * self.cos_b + np.asarray(y, float) * self.sin_b
+
+    def ramp(self, t: float) -> float:
+        return float(self.wave.ramp(t))
+
+    def components(self, t, r, xi):
+        arg = self.omegas[None, :] * t + self.phases[None, :] - self.k[None, :] * xi[:, None]
+        return r * self.amplitudes * np.cos(arg)
+
+
+class FroudeKrylovLoads:
+    """Froude-Krylov and hydrostatic generalised forces on the instantaneous wetted hull.
+
+    Parameters
+    ----------
+    triangles : array (n_t, 3, 3)
+        Hull triangles, vertices in the mesh frame (x from the aft end / AP, z = 0
+        the calm waterline), ordered so that the right-hand normal points out of the
+        hull (:func:`triangles_of`, :func:`with_deck`).
+    basis_x : array (n_x,)
+        Uniform grid in x (m) of the basis table.
+    basis : array (n_dof, n_x)
+        phi_i on the grid (the interface basis; docs/conventions.md section 4).
+    wave : fmus.hydro.waves.WaveField or None
+        The incident waves (None: calm water).
+    rho, g : float
+        Water density (kg/m3), gravity (m/s2).
+    depth : float
+        Water depth h (m), ``inf`` for deep water.
+    x_ref : float
+        Phase reference (midship, m): the wave crest is there at t = 0 for phase 0.
+    stretching : {"extrapolation", "wheeler"}
+        The pressure above the mean free surface (module docstring).
+    still_water_load : array (n_dof,), optional
+        S: F_hs is returned relative to the panels' still-water force plus S (module
+        docstring, still-water balance); None returns the plain panel integral.
+    """
+
+    def __init__(self, triangles, basis_x, basis, wave=None, *, rho: float, g: float,
+                 depth: float = math.inf, x_ref: float = 0.0, stretching: str = "extrapolation",
+                 still_water_load=None):
+        tri = np.ascontiguousarray(triangles, dtype=float)
+        if tri.ndim != 3 or tri.shape[1:] != (3, 3) or tri.shape[0] == 0:
+            raise FroudeKrylovError(f"triangles have shape {tri.shape}; expected (n, 3, 3)")
+        if not np.all(np.isfinite(tri)):
+            raise FroudeKrylovError("the hull triangles hold NaN or inf")
+        if stretching not in STRETCHINGS:
+            raise FroudeKrylovError(f"stretching = {stretching!r}; allowed: "
+                                    f"{', '.join(map(repr, STRETCHINGS))}")
+        for name, v in (("rho", rho), ("g", g), ("depth", depth)):
+            if not (v > 0):
+                raise FroudeKrylovError(f"{name} = {v!r} must be > 0")
+        self.rho_g = float(rho) * float(g)
+        self.g, self.depth = float(g), float(depth)
+        self.x_ref, self.stretching = float(x_ref), stretching
+        self.grid = _Grid(basis_x, basis)
+        self.n_dof = self.grid.phi.shape[0]
+        self.n_triangles = tri.shape[0]
+        self._tri = tri
+        verts, corner = np.unique(tri.reshape(-1, 3), axis=0, return_inverse=True)
+        self._corner = corner.reshape(-1, 3)
+        self._vert = _Points(self.grid, *verts.T.copy())
+        self.area_z = projected_areas(tri)
+        q = np.einsum("qv,tvc->tqc", _BARY, tri).reshape(-1, 3)
+        self._quad = _Points(self.grid, *q.T.copy())
+        self._wq = np.repeat(self.area_z / 3.0, 3)
+        self.last = {}
+        self.set_wave(wave)
+        zero = np.zeros(self.n_dof)
+        self.still_water_panels = self._raw(0.0, zero, calm=True)[1]
+        self.still_water_load = (None if still_water_load is None
+                                 else np.asarray(still_water_load, dtype=float).copy())
+        if self.still_water_load is not None and self.still_water_load.shape != (self.n_dof,):
+            raise FroudeKrylovError(f"still_water_load has shape "
+                                    f"{self.still_water_load.shape}; expected ({self.n_dof},)")
+
+    def set_wave(self, wave) -> None:
+        """Use another incident wave field (None: calm water)."""
+        self.wave = wave
+        if wave is None:
+            self._waves = self._wv = self._wqp = None
+            return
+        self._waves = _Waves(wave, self.g, self.depth, self.x_ref)
+        self._wv = _WavePoints(self._waves, self._vert.x, self._vert.y)
+        self._wqp = _WavePoints(self._waves, self._quad.x, self._quad.y)
+
+    @property
+    def n_vertices(self) -> int:
+        return self._vert.z.size
+
+    def waterplane_area(self) -> float:
+        """The projected area of the deck (z > 0 triangles), m2."""
+        return float(self.area_z[self._tri[:, :, 2].min(axis=1) > 0].sum())
+
+    # --- pressure --------------------------------------------------------------------
+    def _pressure(self, zp, A):
+        """(P_fk, P_hs) = (sum_k A_k Z_k(zeta), -z') at points of height z' (module
+        docstring), A (n_p, n_c) the incident components there (None: calm)."""
+        if A is None:
+            return np.zeros_like(zp), -zp
+        w = self._waves
+        if self.stretching == "wheeler":
+            eta = A.sum(axis=1)
+            zeta = zp - eta
+            if not math.isinf(self.depth):
+                zeta = zeta * self.depth / np.maximum(self.depth + eta, 1e-3 * self.depth)
+        else:
+            zeta = np.minimum(zp, 0.0)
+        if w.n_c == 1:                       # a regular wave: 1-D arrays
+            kh = None if math.isinf(self.depth) else float(w.k[0]) * self.depth
+            return A[:, 0] * _profile(zeta * float(w.k[0]), kh), -zp
+        kh = None if math.isinf(self.depth) else w.k * self.depth
+        Z = _profile(zeta[:, None] * w.k[None, :], kh)
+        return np.einsum("pk,pk->p", A, Z), -zp
+
+    # --- the integral ----------------------------------------------------------------
+    def _cut(self, part, S, wet, nw):
+        """Quadrature points (x, y, z, weight A_z / 3) of the wet parts of the triangles
+        ``part`` whose vertex values S of s = z' - eta change sign."""
+        P = self._tri[part]
+        lone = np.where(nw == 1, np.argmax(wet, axis=1), np.argmax(~wet, axis=1))
+        order = (lone[:, None] + np.arange(3)[None, :]) % 3
+        P = np.take_along_axis(P, order[:, :, None], axis=1)
+        S = np.take_along_axis(S, order, axis=1)
+        a, b, c = P[:, 0], P[:, 1], P[:, 2]
+        sa, sb, sc = S[:, 0:1], S[:, 1:2], S[:, 2:3]
+        pab = a + sa / (sa - sb) * (b - a)
+        pac = a + sa / (sa - sc) * (c - a)
+        one = nw == 1                       # one wet vertex: the triangle (a, pab, pac)
+        two = ~one                          # one dry vertex: (b, c, pac) and (b, pac, pab)
+        subs = np.concatenate([np.stack([a, pab, pac], axis=1)[one],
+                               np.stack([b, c, pac], axis=1)[two],
+                               np.stack([b, pac, pab], axis=1)[two]])
+        q = np.einsum("qv,tvc->tqc", _BARY, subs).reshape(-1, 3)
+        return q[:, 0], q[:, 1], q[:, 2], np.repeat(projected_areas(subs) / 3.0, 3)
+
+    def _raw(self, t: float, w, calm: bool = False) -> np.ndarray:
+        """[F_fk, F_hs] (2, n_dof) of the plain panel integral at time t, hull at w."""
+        grid, vert, quad = self.grid, self._vert, self._quad
+        D = np.asarray(w, dtype=float) @ grid.phi             # d(x) on the grid
+        r = 0.0 if calm else self._waves.ramp(t)
+        s = vert.z + vert.displacement(D)                     # s = z' - eta
+        if not calm:
+            s -= self._wv.components(t, r).sum(axis=1)
+        S = s[self._corner]
+        wet = S <= 0.0
+        nw = wet.sum(axis=1)
+        Pf, Ph = self._pressure(quad.z + quad.displacement(D),
+                                None if calm else self._wqp.components(t, r))
+        m = self._wq * np.repeat(nw == 3, 3)
+        m *= -self.rho_g
+        G = quad.gather(Pf * m, Ph * m)
+        part = np.nonzero((nw == 1) | (nw == 2))[0]
+        if part.size:
+            x, y, z, wts = self._cut(part, S[part], wet[part], nw[part])
+            cut = _Points(grid, x, y, z)
+            A = None if calm else self._waves.components(t, r, self._waves.xi(x, y))
+            Pf, Ph = self._pressure(z + cut.displacement(D), A)
+            wts *= -self.rho_g
+            G += cut.gather(Pf * wts, Ph * wts)
+        self.last = dict(n_wet=int(np.count_nonzero(nw == 3)), n_cut=int(part.size),
+                         n_dry=int(np.count_nonzero(nw == 0)))
+        return G @ grid.phi.T
+
+    def loads(self, t: float, w) -> tuple[np.ndarray, np.ndarray]:
+        """(F_fk, F_hs), each (n_dof,), at time t with the hull at interface displacements
+        w (n_dof,): F_i = - iint_wet p n_z phi_i dS split into the incident-wave and the
+        hydrostatic part of the pressure (module docstring); F_hs relative to the
+        still-water state plus ``still_water_load`` when that is given."""
+        F = self._raw(float(t), w, calm=self._waves is None)
+        F_hs = F[1]
+        if self.still_water_load is not None:
+            F_hs = F_hs - self.still_water_panels + self.still_water_load
+        return F[0], F_hs
+
+    def hydrostatic(self, w) -> np.ndarray:
+        """F_hs (n_dof,) in calm water with the hull at w (as :meth:`loads` returns it)."""
+        F_hs = self._raw(0.0, w, calm=True)[1]
+        if self.still_water_load is not None:
+            F_hs = F_hs - self.still_water_panels + self.still_water_load
+        return F_hs
+
+    def stiffness(self, step: float = 1e-3) -> np.ndarray:
+        """The linearised hydrostatic stiffness C_ij = - dF_hs,i / dw_j at rest in calm
+        water (central differences of ``step`` in each dof), [influenced, radiating]."""
+        C = np.zeros((self.n_dof, self.n_dof))
+        for j in range(self.n_dof):
+            e = np.zeros(self.n_dof)
+            e[j] = step
+            C[:, j] = -(self._raw(0.0, e, True)[1] - self._raw(0.0, -e, True)[1]) / (2 * step)
+        return C
+
+
+def static_equilibrium(loads: FroudeKrylovLoads, stiffness, *, w0=None, tol: float = 1e-12,
+                       max_iterations: int = 30):
+    """The still-water equilibrium K w = F_hs(w) of a hull in calm water (Newton, tangent
+    K + C with C = :meth:`FroudeKrylovLoads.stiffness`).
+
+    Parameters
+    ----------
+    loads : FroudeKrylovLoads
+        The hull's loads (F_hs with the weight: ``still_water_load`` given).
+    stiffness : array (n_dof, n_dof)
+        The structure's stiffness on the interface dofs (modal basis: the
+        generalised K, zero for heave and pitch).
+    w0 : array, optional
+        Start (default the undeflected hull, w = 0).
+
+    Returns
+    -------
+    (w, residual) : the interface displacements and max |K w - F_hs(w)| (N).
+    """
+    K = np.asarray(stiffness, dtype=float)
+    w = np.zeros(loads.n_dof) if w0 is None else np.asarray(w0, dtype=float).copy()
+    J = K + loads.stiffness()
+    scale = max(float(np.abs(loads.still_water_panels).max()), 1.0)
+    res = math.inf
+    for _ in range(max_iterations):
+        r = loads.hydrostatic(w) - K @ w
+        res = float(np.abs(r).max())
+        if res <= tol * scale:
+            break
+        w = w + np.linalg.solve(J, r)
+    return w, res
