@@ -557,6 +557,22 @@ class HydroelasticSlave(Fmi2Slave):
         self._time = state.get("__time__", self._time)
 
 
+def check_outputs(slave, names):
+    """Raise ModelError naming the first non-finite output array of ``slave``.
+
+    One sum of all of them decides (about 1 us for a step's outputs, against 3 us per
+    ``np.all(np.isfinite(...))``); the arrays are looked at one by one only when it is not
+    finite (a sum of large finite values that overflows then passes)."""
+    total = 0.0
+    for name in names:
+        total += np.add.reduce(getattr(slave, name))
+    if math.isfinite(total):
+        return
+    for name in names:
+        if not np.all(np.isfinite(getattr(slave, name))):
+            raise ModelError(f"output {name} became non-finite")
+
+
 def check_finite(name, values):
     """Raise ModelError naming the first non-finite entry of an input array.
 

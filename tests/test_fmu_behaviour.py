@@ -361,6 +361,26 @@ def test_model_errors_stay_sticky(fmus, unzipped):
         inst.close()
 
 
+@pytest.mark.parametrize("key", ["modal", "fem"])
+def test_an_output_that_overflows_is_named(fmus, unzipped, key):
+    """A finite but absurd force (1e307 N on every dof) overflows an output (the bending
+    moment, a force times an arm): the step fails naming the output; the one sum of all
+    outputs that decides is not fooled."""
+    inst = Inst(fmus[key], unzipped[key]).start()
+    try:
+        assert inst.set("deflection_limit", 1e300) == OK
+        fin = inst.refs("F")
+        inst.fmu.setReal(fin, [1e307] * len(fin))
+        for k in range(10):
+            status = inst.call("doStep", 0.1 * k, 0.1)
+            if status != OK:
+                break
+        assert status == DISCARD
+        assert "became non-finite" in inst.errors()[-1], inst.errors()
+    finally:
+        inst.close()
+
+
 # --- 4. memory ----------------------------------------------------------------------------------
 def _rss_mb():
     with open("/proc/self/statm") as f:

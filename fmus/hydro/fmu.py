@@ -33,7 +33,7 @@ import math
 
 import numpy as np
 
-from ..fmu_support import HydroelasticSlave, ModelError, check_finite
+from ..fmu_support import HydroelasticSlave, ModelError, check_finite, check_outputs
 from ..variables import HYDRO
 from .coefficients import HydroCoefficients
 from .froude_krylov import STRETCHINGS, FroudeKrylovLoads
@@ -152,11 +152,10 @@ class HydroSlave(HydroelasticSlave):
         if self.fk is not None:
             F_fk, F_hs = self.fk.loads(out["time"], w)
             out = dict(out, F=out["F"] + F_fk + F_hs, F_fk=F_fk, F_hs=F_hs)
-        for name in OUTPUTS[:3] if self.fk is None else OUTPUTS:
-            vals = out[name]
-            if not np.all(np.isfinite(vals)):
-                raise ModelError(f"output {name} became non-finite")
-            getattr(self, name)[:] = vals
+        names = OUTPUTS[:3] if self.fk is None else OUTPUTS
+        for name in names:
+            getattr(self, name)[:] = out[name]
+        check_outputs(self, names)
         self.eta = float(out["eta"])
 
     def core_state(self):

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..fmu_support import HydroelasticSlave, ModelError
+from ..fmu_support import HydroelasticSlave, ModelError, check_outputs
 from ..variables import STRUCTURE
 from .basis import dof_units
 from .beam import beam_from_dict
@@ -85,9 +85,7 @@ class _StructureSlave(HydroelasticSlave):
         for name in ("v", "w", "a", "M", "V"):
             getattr(self, name)[:] = out[name]
         self.q[:] = out["q"][: self.n_modes]
-        for name in ("v", "w", "a", "M", "V", "q"):
-            if not np.all(np.isfinite(getattr(self, name))):
-                raise ModelError(f"output {name} became non-finite")
+        check_outputs(self, ("v", "w", "a", "M", "V", "q"))
 
     def core_state(self):
         if self.core is None:
