@@ -471,13 +471,17 @@ class HydroelasticSlave(Fmi2Slave):
         if (self._mode == STEPPING and not self._refused and not self._failed
                 and step_size > 0 and math.isfinite(step_size)
                 and abs(current_time - self._time) <= TIME_TOLERANCE * max(1.0, abs(current_time))):
-            try:
-                self.step(current_time, step_size)
-            except Exception as err:  # noqa: BLE001
-                return self._fail(f"doStep at t = {current_time:.6g} s", err)
-            self._time += step_size
-            return True
+            return self._take_step(current_time, step_size)
         return self._do_step_checked(current_time, step_size)
+
+    def _take_step(self, current_time, step_size):
+        """The model's step; a failure makes the FMU refuse every later step."""
+        try:
+            self.step(current_time, step_size)
+        except Exception as err:  # noqa: BLE001
+            return self._fail(f"doStep at t = {current_time:.6g} s", err)
+        self._time += step_size
+        return True
 
     def _do_step_checked(self, current_time, step_size):
         """doStep when one of the hot path's conditions fails: the same checks, in their
@@ -506,12 +510,7 @@ class HydroelasticSlave(Fmi2Slave):
                                 f"and the communication point {how} (it must be the end of "
                                 f"the previous step, or the startTime of "
                                 f"fmi2SetupExperiment; fmi2SetFMUstate restores a saved time)")
-        try:
-            self.step(current_time, step_size)
-        except Exception as err:  # noqa: BLE001
-            return self._fail(f"doStep at t = {current_time:.6g} s", err)
-        self._time += step_size
-        return True
+        return self._take_step(current_time, step_size)
 
     def _fail(self, where, err):
         msg = f"{self.modelName} instance {self.instance_name!r}: {where} failed: {err}"
