@@ -3,7 +3,9 @@
 Real FMUs through fmpy (paper_barge, the case's 5 m panels): the small-amplitude
 limit against the linear co-simulation, calm water over 1000 s, the static balance
 on a very long wave against the sectional integration, a held wall-sided box (hog
-= sag while the bottom is wet and the deck dry), the linear FMU unchanged.
+= sag while the bottom is wet and the deck dry), the linear FMU unchanged; the ISSC
+6750 TEU (coarse database): its static balance on long waves against sections cut
+from its mesh, sagging > hogging in steep waves.
 """
 import dataclasses
 import math
@@ -204,6 +206,213 @@ def test_static_wave_limit_is_the_classical_static_balance(prepared, case):
         assert abs(F.sum()) < 1e-6 * rho * g * B * L * A
 
 
+class _Sections:
+    """The classical static balance of a mesh hull by sectional integration, independent
+    of the Hydro FMU's panels: the sections x = c of the immersed mesh (the triangles of
+    ``_load_triangles``, cut here) on a uniform grid of 30 intervals per element (the nodes
+    on grid points), wall-sided above z = 0 as the model is, and the case's mass m(x)
+    (piecewise constant, integrated exactly).
+
+    Upward force per length, hull at w(x) (mesh frame z, at z' = z + w), relative
+    waterline e = eta - w: f = - int_wet P n_z ds over the section contour below z = e,
+    n_z the in-plane normal of the cut (the panel's).  ``profile=False``: P = e - z, the
+    hydrostatic pressure up to the local wave elevation, f = A(x, e) (Green's theorem:
+    sum of (z - e) n_z ds over the contour clipped at z = e; A(x, 0) + b(x, 0) e for
+    e > 0); ``profile=True``: P = eta Z(min(z', 0)) - z', the incident pressure with its
+    vertical profile Z (exp(k z) or cosh(k (z + h)) / cosh(k h)), exact on each segment."""
+
+    def __init__(self, case):
+        from hydroelastic.hydrodynamics.hull_geometry import _load_triangles
+        from hydroelastic.structure import beam_from_case
+        tri = _load_triangles(case.mesh_file, case.mesh_format, float(case.mesh_scale))
+        self.case = case
+        self.x = np.linspace(case.x_aft, case.x_fore, 30 * case.n_elements + 1)
+        dx = self.x[1] - self.x[0]
+        self.wq = np.full(self.x.size, dx)
+        self.wq[[0, -1]] *= 0.5
+        cr = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        nyz = np.hypot(cr[:, 1], cr[:, 2])
+        keep = nyz > 1e-12 * np.abs(cr).max()         # panels normal to x cut no section
+        tri, n2z = tri[keep], cr[keep, 2] / nyz[keep]
+        lo, hi = tri[:, :, 0].min(1), tri[:, :, 0].max(1)
+        eps = 1e-9 * case.beam_length                  # the end sections from inside
+        cuts = []
+        for i, c in enumerate(np.clip(self.x, lo.min() + eps, hi.max() - eps)):
+            s = np.flatnonzero((lo < c) & (hi > c))
+            t = tri[s]
+            d = t[:, :, 0] - c
+            ends = []
+            for a, b in ((0, 1), (1, 2), (2, 0)):
+                crosses = (d[:, a] > 0) != (d[:, b] > 0)
+                u = d[:, a] / np.where(crosses, d[:, a] - d[:, b], 1.0)
+                ends.append((crosses, t[:, a, 1:] + u[:, None] * (t[:, b, 1:] - t[:, a, 1:])))
+            ok = np.stack([e[0] for e in ends], 1)
+            assert np.all(ok.sum(1) == 2)                # two edges cross the plane
+            yz = np.stack([e[1] for e in ends], 1)[ok].reshape(-1, 2, 2)
+            cuts.append((np.full(len(s), i), yz[:, 0, 1], yz[:, 1, 1],
+                         np.hypot(*(yz[:, 1] - yz[:, 0]).T), n2z[s]))
+        st, z0, z1, self.ds, self.n2z = (np.concatenate(a) for a in zip(*cuts))
+        self.st, self.lo, self.hi = st, np.minimum(z0, z1), np.maximum(z0, z1)
+        beam = beam_from_case(case)
+        assert case.mass.kind == "step"
+        self.xm = np.asarray(case.mass.x, dtype=float)             # the steps of m(x)
+        self.m = beam.m(0.5 * (self.xm[1:] + self.xm[:-1]))
+
+    def _part(self, a, b):
+        """Length and z range of the part of every segment with a <= z <= b."""
+        lo, hi = self.lo, self.hi
+        za, zb = np.maximum(lo, a), np.minimum(hi, b)
+        flat = hi - lo <= 1e-12
+        frac = np.where(flat, (lo >= a) & (lo <= b),
+                        np.clip(zb - za, 0, None) / np.where(flat, 1.0, hi - lo))
+        return frac * self.ds, za, np.maximum(za, zb)
+
+    def force(self, eta, w, k, depth, profile):
+        """(f, b): upward force / (rho g) per length and the waterline breadth."""
+        s = self.st
+        e, ws, es = (eta - w)[s], w[s], eta[s]
+        lw, za, zb = self._part(-np.inf, e)                       # the wet contour
+        if profile:              # Z on the part at z' < 0, exact for z linear on a segment
+            l0, a0, b0 = self._part(-np.inf, np.minimum(e, -ws))
+            kz, half = k * (0.5 * (a0 + b0) + ws), 0.5 * k * (b0 - a0)
+            mean = np.where(half > 1e-9, np.sinh(half) / np.maximum(half, 1e-300), 1.0)
+            if math.isinf(depth):
+                mean *= np.exp(kz)
+            else:
+                mean *= (np.exp(kz) + np.exp(-kz - 2 * k * depth)) / (1 + np.exp(-2 * k * depth))
+            Z = l0 * mean + (lw - l0)
+        else:
+            Z = lw
+        f = np.bincount(s, self.n2z * (lw * (0.5 * (za + zb) + ws) - es * Z),
+                        minlength=self.x.size)
+        wet = np.where(e > 0, self.ds, lw)                      # e > 0: the whole contour
+        return f, -np.bincount(s, self.n2z * wet, minlength=self.x.size)
+
+    def weight(self, x_ref):
+        """The weight g int m dx and its moment g int m (x - x_ref) dx."""
+        a, b, g = self.xm[:-1], self.xm[1:], self.case.g
+        return g * np.array([self.m @ (b - a), self.m @ ((b - a) * (0.5 * (a + b) - x_ref))])
+
+    def weight_moment(self, xs):
+        """g int_{x < xs} (xs - x) m dx."""
+        a, b = self.xm[:-1], np.minimum(self.xm[1:], xs)
+        return self.case.g * self.m @ np.where(b > a, 0.5 * ((xs - a) ** 2 - (xs - b) ** 2), 0)
+
+    def balance(self, eta, xs, x_ref, k=0.0, depth=math.inf, profile=False):
+        """Heave and trim (w = c0 + c1 (x - x_ref)) balancing buoyancy and weight by
+        Newton (tangent rho g b(x, e)), and the VBM at the grid point xs (aft body)."""
+        rho_g = self.case.rho * self.case.g
+        x, wq = self.x, self.wq
+        r, et = x - x_ref, eta(x)
+        W = self.weight(x_ref)
+        c = np.zeros(2)
+        for _ in range(50):
+            f, b = self.force(et, c[0] + c[1] * r, k, depth, profile)
+            R = rho_g * np.array([wq @ f, wq @ (f * r)]) - W
+            J = -rho_g * np.array([[wq @ b, wq @ (b * r)], [wq @ (b * r), wq @ (b * r * r)]])
+            dc = np.linalg.solve(J, R)
+            c -= dc
+            if abs(dc[0]) < 1e-11 and abs(dc[1]) < 1e-13:
+                break
+        f, _ = self.force(et, c[0] + c[1] * r, k, depth, profile)
+        aft = x <= xs + 1e-9 * self.case.beam_length
+        assert abs(x[aft][-1] - xs) < 1e-9 * self.case.beam_length     # a grid point
+        wa = wq[aft].copy()
+        wa[-1] = 0.5 * (x[1] - x[0])
+        return rho_g * wa @ ((xs - x[aft]) * f[aft]) - self.weight_moment(xs), c
+
+
+def _held_balance(held, xn, x_ref, c):
+    """Heave and trim (w = c0 + c1 (x - x_ref) at the nodes) of the hull held in the Hydro
+    FMU balancing its own F_fk + F_hs in force and moment: Newton with a finite-difference
+    Jacobian (taken once).  Returns c and the nodal loads there."""
+    def residual(c):
+        F, _ = held.loads(c[0] + c[1] * (xn - x_ref))
+        return np.array([F.sum(), F @ (xn - x_ref)]), F
+    c = np.array(c, dtype=float)
+    R, F = residual(c)
+    J = np.empty((2, 2))
+    for j, d in enumerate((1e-3, 1e-5)):
+        J[:, j] = (residual(c + d * np.eye(2)[j])[0] - R) / d
+    for _ in range(30):
+        dc = np.linalg.solve(J, R)
+        c -= dc
+        R, F = residual(c)
+        if abs(dc[0]) < 1e-10 and abs(dc[1]) < 1e-12:
+            break
+    return c, F
+
+
+def test_issc_static_wave_limit_against_the_sectional_balance(tmp_path):
+    """The ISSC 6750-TEU hull (stations Hydro FMU, coarse database) held on a long wave,
+    A = 3 m, crest (hog) and trough (sag) amidships, balanced in heave and trim on the
+    FMU's own F_fk + F_hs (the still-water load S included): the VBM of its nodal loads
+    at node 20 (x = 144.62 m = 0.5046 L; L/2 = 143.3 m is 19.82 elements from the stern,
+    no node: there the nodal loads give the moment exactly) against the sectional balance
+    (:class:`_Sections`), totals and wave-induced parts (minus the still-water VBM of the
+    same procedure, A = 0).
+
+    - deep water (the case), lambda = 40 L: the hull rides the wave (heave ~A) and the
+      wave-induced VBM is small (1e-3 of the still-water one); the incident pressure's
+      decay exp(k z) is not uniform along a ship (it acts on A(x), the heave that
+      compensates it on b(x)), and its VBM, ~1/lambda, outgrows the classical one from the
+      wave's curvature, ~1/lambda^2, in long waves: at 40 L it reverses the wave-induced
+      VBM's sign (at 7.5 L it takes a quarter off).  The FMU matches the sections with the
+      profile; against the classical balance only the totals agree;
+    - water 30 m deep (2.5 T: the same FMU built with depth = 30 m over the deep-water
+      database, whose diffraction is not used here), lambda = 7.5 L (omega 0.0501 rad/s,
+      just above the database's 0.05: the FMU refuses frequencies outside it), k h =
+      0.088: a shallow-water wave whose profile cosh(k (z + h)) / cosh(k h) moves the
+      wave-induced VBM by 2 %: the classical static balance is the limit, and the FMU
+      gives it within 3 %."""
+    from hydroelastic.build import build_hydro_fmu
+    from hydroelastic.case import resolve
+    from hydroelastic.hydrodynamics.database import load_database
+    from hydroelastic.studies.runs import with_froude_krylov
+    issc = with_froude_krylov(resolve("issc_6750teu"), "nonlinear")
+    db = load_database(issc, "stations", progress=False, coarse=True)
+    x_ref, A = float(db.attrs["phase_reference_x"]), 3.0
+    xn = np.linspace(issc.x_aft, issc.x_fore, issc.n_elements + 1)
+    node = int(np.argmin(np.abs(xn - issc.length / 2)))
+    xs = xn[node]
+    assert abs(xs / issc.length - 0.5) > 1e-3 and node == 20       # L/2 is no node
+    arm = np.maximum(xs - xn, 0.0)
+    sections = _Sections(issc)
+    for depth, lol, classical_tol in ((math.inf, LONG, None), (30.0, 7.5, 0.03)):
+        case = dataclasses.replace(issc, depth=depth)
+        fmu = build_hydro_fmu(case, "stations", tmp_path / f"h{depth}", db)
+        k = case.wave_number(case.wave_frequency(lol))
+        got, want = {}, {}
+        for amp, phase, name in ((0.0, 0.0, "still"), (A, 0.0, "hog"), (A, math.pi, "sag")):
+            held = _Held(fmu, case, lol, amp, phase)
+            try:
+                c, F = _held_balance(held, xn, x_ref, [amp * math.cos(phase), 0.0])
+            finally:
+                held.close()
+            assert abs(F.sum()) < 1e-6 * case.rho * case.g * case.length * case.breadth * A
+            got[name] = arm @ F
+            eta = lambda x: amp * np.cos(k * (x - x_ref) + phase)  # noqa: E731
+            want[name] = [sections.balance(eta, xs, x_ref, k, depth, profile)[0]
+                          for profile in (False, True)]
+            print(f"\ndepth {depth} m, lambda/L {lol}, {name}: FMU VBM {got[name]:.6e} N m "
+                  f"(heave {c[0]:+.4f} m, trim {c[1]:+.3e}), sections: classical "
+                  f"{want[name][0]:.6e} ({got[name] / want[name][0] - 1:+.2e}), with the "
+                  f"profile {want[name][1]:.6e} ({got[name] / want[name][1] - 1:+.2e})")
+            assert abs(got[name] / want[name][0] - 1) < 0.03           # the totals
+            assert abs(got[name] / want[name][1] - 1) < 1e-3
+        for name in ("hog", "sag"):
+            fmu_wave = got[name] - got["still"]
+            classical, profiled = (want[name][i] - want["still"][i] for i in (0, 1))
+            print(f"depth {depth} m, {name}: wave-induced VBM FMU {fmu_wave:+.5e} N m, "
+                  f"classical sections {classical:+.5e} ({fmu_wave / classical - 1:+.2e}), "
+                  f"with the profile {profiled:+.5e} ({fmu_wave / profiled - 1:+.2e})")
+            assert abs(fmu_wave / profiled - 1) < 3e-3
+            if classical_tol is not None:
+                assert abs(fmu_wave / classical - 1) < classical_tol
+            else:                       # deep water: the decay's VBM reverses the sign
+                assert fmu_wave * classical < 0
+
+
 def test_wall_sided_box_hog_equals_sag_while_bottom_wet_and_deck_dry(prepared, case):
     """The box held still in a wave of its length: the aft-body moment of the loads over a
     period has equal hog and sag peaks while the bottom stays wet and the deck dry (A = 3 m
@@ -278,18 +487,26 @@ def test_panels_and_still_water_balance(case, prepared):
 
 
 @pytest.mark.slow
-def test_issc_sagging_exceeds_hogging_at_5_percent_steepness(tmp_path):
-    """The ISSC 6750-TEU hull (modal, coarse database) at lambda = L, H/lambda = 5 %,
-    started from its still-water equilibrium: wave-induced sagging > hogging."""
+def test_issc_sagging_exceeds_hogging_more_at_5_than_at_2_percent_steepness(tmp_path):
+    """The ISSC 6750-TEU hull (modal, coarse database) at lambda = L, H/lambda = 2 % and
+    5 %, started from its still-water equilibrium: wave-induced sagging > hogging at 5 %,
+    and the ratio grows with the steepness."""
     from hydroelastic.case import resolve
     from hydroelastic.studies.prepare import prepare
     from hydroelastic.studies.runs import wave_run, with_froude_krylov
     issc = with_froude_krylov(resolve("issc_6750teu"), "nonlinear")
     p = prepare(issc, "modal", tmp_path, coarse=True)
-    r = wave_run(issc, "modal", 1.0, prepared=p, steepness=0.05, periods=20)
-    h = r.harmonics[2 + issc.midship_section]
-    print(f"\nISSC midship VBM: still water {h['still_water']:.4e} N m, sag {h['sag']:.4e}, "
-          f"hog {h['hog']:.4e} (sag / hog {h['sag'] / h['hog']:.3f}), first harmonic "
-          f"{h['h1']:.4e}, linear {r.reference['M'][issc.midship_section]:.4e}")
-    assert h["still_water"] < 0                      # hogging in still water
-    assert h["sag"] > 1.05 * h["hog"]
+    j = issc.midship_section
+    print("\nISSC midship VBM, lambda = L (N m):\nH/lambda  A (m)  still water  sag  hog  "
+          "sag/hog  first harmonic  linear")
+    ratio = {}
+    for steepness in (0.02, 0.05):
+        r = wave_run(issc, "modal", 1.0, prepared=p, steepness=steepness, periods=20)
+        h = r.harmonics[2 + j]
+        ratio[steepness] = h["sag"] / h["hog"]
+        print(f"{steepness:.2f}  {h['wave_amplitude']:.3f}  {h['still_water']:.4e}  "
+              f"{h['sag']:.4e}  {h['hog']:.4e}  {ratio[steepness]:.3f}  {h['h1']:.4e}  "
+              f"{r.reference['M'][j]:.4e}")
+        assert h["still_water"] < 0                  # hogging in still water
+    assert ratio[0.05] > 1.05
+    assert ratio[0.05] > ratio[0.02] > 1
