@@ -4,9 +4,10 @@ and provenance, and CSV files with units in their headers.
 The master records flat signals (``structure.M[3]``, ``hydro.eta``); this module turns a
 regular-wave run into
 
-- ``bending_moment(time, x)``, ``shear_force(time, x)``, ``deflection(time, x)``
-  (the interface displacement reconstructed at the output sections from the basis,
-  w(x) = sum_i phi_i(x) w_i), ``heave(time)``, ``pitch(time)``,
+- ``bending_moment(time, x)``, ``shear_force(time, x)``, ``deflection(time,
+  x_deflection)`` (the interface displacement reconstructed from the basis, w(x) =
+  sum_i phi_i(x) w_i, :func:`deflection`, at the output sections and any requested
+  points, :func:`deflection_points`), ``heave(time)``, ``pitch(time)``,
   ``modal_amplitude(time, mode)``, ``excitation_force(time, dof)``,
   ``wave_elevation(time)``, with coordinates ``x`` (m) and ``x_over_L``;
 - the steady amplitudes and phases of the co-simulation and of the frequency-domain
@@ -27,6 +28,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
+import math
 from dataclasses import asdict
 from pathlib import Path
 
@@ -45,24 +47,93 @@ SECTION_QUANTITIES = {
 #: frequency-domain variable of each section quantity (hydroelastic.frequency_domain)
 FD_NAME = {"bending_moment": "bending_moment", "shear_force": "shear_force"}
 
+#: points of the deflection line along the hull (:func:`deflection_line_x`)
+LINE_POINTS = 121
+#: at most this many deflection points besides the output sections
+MAX_DEFLECTION_POINTS = 200
+
 _BASES: dict = {}
 
 
-def section_basis(case, basis: str) -> np.ndarray:
-    """The interface fields at the output sections, (n_dof, n_sections): deflection at the
-    sections = w_dof @ section_basis (cached per case and basis)."""
+def section_tag(x: float, length: float) -> str:
+    """The tag of a point in the RAO column names: x/L with 3 decimals (``0.500``)."""
+    return f"{x / length:.3f}"
+
+
+def deflection_points(case, extra=()) -> tuple:
+    """x (m) of the deflection outputs: the case's output sections and the ``extra``
+    points, sorted, without repeats.
+
+    Parameters
+    ----------
+    case : hydroelastic.case.Case
+    extra : sequence of float
+        Points besides the output sections (m, in the case frame).
+
+    Returns
+    -------
+    tuple of float
+
+    Raises
+    ------
+    ValueError
+        A point that is not a finite number, lies outside the hull [x_aft, x_fore], or
+        shares its RAO column tag (:func:`section_tag`, x/L to 3 decimals) with another
+        point; more than :data:`MAX_DEFLECTION_POINTS` points.
+    """
+    extra = [float(v) for v in extra]
+    if len(extra) > MAX_DEFLECTION_POINTS:
+        raise ValueError(f"{len(extra)} deflection points; allowed: at most "
+                         f"{MAX_DEFLECTION_POINTS}")
+    for v in extra:
+        if not np.isfinite(v):
+            raise ValueError(f"deflection point x = {v} m must be a finite number")
+        if not (case.x_aft <= v <= case.x_fore):
+            raise ValueError(f"deflection point x = {fmt_x(v)} m lies outside the hull "
+                             f"[{fmt_x(case.x_aft)}, {fmt_x(case.x_fore)}] m")
+    sections = {round(float(v), 9) for v in case.x_sections}
+    xs = sorted(sections | {round(v, 9) for v in extra})
+    tags: dict = {}
+    for x in xs:
+        tag = section_tag(x, case.length)
+        if tag in tags and not (x in sections and tags[tag] in sections):
+            raise ValueError(f"deflection points x = {fmt_x(tags[tag])} m and {fmt_x(x)} m "
+                             f"share the column tag x/L = {tag}; allowed: points at least "
+                             f"about L/1000 = {fmt_x(case.length / 1000)} m apart")
+        tags[tag] = x
+    return tuple(xs)
+
+
+def deflection_line_x(case) -> np.ndarray:
+    """x (m) of the deflection line along the hull: :data:`LINE_POINTS` points from
+    x_aft to x_fore."""
+    return np.linspace(case.x_aft, case.x_fore, LINE_POINTS)
+
+
+def deflection_basis(case, basis: str, x=None) -> np.ndarray:
+    """The interface fields phi_i(x) at the points x (default the output sections),
+    (n_dof, n_x) (cached per case, basis and points)."""
     from .structure import basis_from_case
-    key = (case.key(), basis)
+    x = tuple(float(v) for v in (case.x_sections if x is None else np.ravel(x)))
+    key = (case.key(), basis, x)
     if key not in _BASES:
-        _BASES[key] = np.asarray(basis_from_case(case, basis)(np.asarray(case.x_sections)))
+        _BASES[key] = np.asarray(basis_from_case(case, basis)(np.asarray(x)))
     return _BASES[key]
 
 
-def recorded_deflection(ds, case, basis: str) -> np.ndarray:
-    """Deflection (n_t, n_sections) of a master record with ``structure.w[i]``."""
-    phi = section_basis(case, basis)
-    W = np.stack([ds[f"structure.w[{i + 1}]"].values for i in range(phi.shape[0])], axis=1)
-    return W @ phi
+def deflection(W, case, basis: str, x=None) -> np.ndarray:
+    """Deflection w(x) = sum_i phi_i(x) W_i at the points x (default the output sections)
+    of interface dof values W (..., n_dof): a record (n_t, n_dof) or complex amplitudes
+    (n_dof,) alike.  The one place that maps dofs to w(x)."""
+    return np.asarray(W) @ deflection_basis(case, basis, x)
+
+
+def recorded_deflection(ds, case, basis: str, x=None) -> np.ndarray:
+    """Deflection (n_t, n_x) of a master record with ``structure.w[i]`` at the points x
+    (default the output sections)."""
+    n = deflection_basis(case, basis, x).shape[0]
+    W = np.stack([ds[f"structure.w[{i + 1}]"].values for i in range(n)], axis=1)
+    return deflection(W, case, basis, x)
 
 
 def phase_deg(X) -> np.ndarray:
@@ -106,31 +177,49 @@ def provenance(case, prepared=None, system=None) -> dict:
     return attrs
 
 
-def _coords(case, ds):
+#: the dimension of each section quantity: the output sections or the deflection points
+SECTION_DIM = {"bending_moment": "x", "shear_force": "x", "deflection": "x_deflection"}
+
+
+def _coords(case, ds, x_deflection):
     xs = np.asarray(case.x_sections, float)
+    xw = np.asarray(x_deflection, float)
     return {"time": ("time", ds["time"].values, dict(units="s", standard_name="time",
                                                      long_name="time")),
             "x": ("x", xs, dict(units="m", long_name="x of the output section, from the aft "
                                                       "end (or the AP)")),
             "x_over_L": ("x", np.round(xs / case.length, 9),
-                         dict(units="1", long_name="x / L"))}
+                         dict(units="1", long_name="x / L")),
+            "x_deflection": ("x_deflection", xw, dict(
+                units="m", long_name="x of the deflection output (the output sections and "
+                                     "the requested points), from the aft end (or the AP)")),
+            "x_deflection_over_L": ("x_deflection", np.round(xw / case.length, 9),
+                                    dict(units="1", long_name="x_deflection / L"))}
 
 
-def run_dataset(case, ds, prepared, system=None, run=None, status="completed") -> xr.Dataset:
+def run_dataset(case, ds, prepared, system=None, run=None, status="completed",
+                x_deflection=None) -> xr.Dataset:
     """The self-describing Dataset of a regular-wave run (``run``: a WaveRun for the steady
-    amplitudes and the FD reference; without it the time series only)."""
-    coords = _coords(case, ds)
+    amplitudes and the FD reference; without it the time series only).
+
+    ``deflection(time, x_deflection)`` is at ``x_deflection`` (m; default the run's, else
+    the output sections), the section loads at the output sections ``x``."""
+    if x_deflection is None:
+        x_deflection = getattr(run, "x_deflection", None)
+    if x_deflection is None:
+        x_deflection = deflection_points(case)
+    coords = _coords(case, ds, x_deflection)
     n_x = len(case.x_sections)
     data = {}
     for name, (prefix, units, long) in SECTION_QUANTITIES.items():
         if prefix == "w":
             if "structure.w[1]" not in ds:
                 continue
-            values = recorded_deflection(ds, case, prepared.basis)
+            values = recorded_deflection(ds, case, prepared.basis, x_deflection)
         else:
             values = np.stack([ds[f"structure.{prefix}[{j + 1}]"].values
                                for j in range(n_x)], axis=1)
-        data[name] = (("time", "x"), values, dict(units=units, long_name=long))
+        data[name] = (("time", SECTION_DIM[name]), values, dict(units=units, long_name=long))
     if "structure.q[1]" in ds:
         data["heave"] = ("time", ds["structure.q[1]"].values,
                          dict(units="m", long_name="heave at the centre of gravity (up +)"))
@@ -162,14 +251,15 @@ def _add_amplitudes(out, run) -> None:
     for key, name in names.items():
         if key not in run.amplitudes:
             continue
+        dim = SECTION_DIM[name]
         for suffix, amp, ph in (("", run.amplitudes, run.phases),
                                 ("_fd", run.reference, run.reference_phases)):
             src = "co-simulation" if not suffix else "frequency-domain reference"
-            out[f"{name}_amplitude{suffix}"] = ("x", np.asarray(amp[key]), dict(
+            out[f"{name}_amplitude{suffix}"] = (dim, np.asarray(amp[key]), dict(
                 units=units[key], long_name=f"steady amplitude of the {name.replace('_', ' ')}"
                                             f" ({src})"))
             if key in ph:
-                out[f"{name}_phase{suffix}"] = ("x", np.asarray(ph[key]), dict(
+                out[f"{name}_phase{suffix}"] = (dim, np.asarray(ph[key]), dict(
                     units="degree", long_name=f"phase of the {name.replace('_', ' ')} "
                                               f"relative to the wave crest at midship ({src})"))
 
@@ -182,7 +272,7 @@ def _csv_columns(out: xr.Dataset):
     for name in SECTION_QUANTITIES:
         if name in out:
             u = out[name].attrs["units"]
-            for j, x in enumerate(out["x"].values):
+            for j, x in enumerate(out[SECTION_DIM[name]].values):
                 cols.append((f"{name}@x={fmt_x(x)}m [{u}]", out[name].values[:, j]))
     return cols
 
@@ -203,29 +293,38 @@ def write_run(out: xr.Dataset, out_dir, stem: str) -> dict:
     return {"netcdf": nc, "csv": path_csv}
 
 
-def amplitude_table_row(case, x, j, amplitudes, phases, reference, reference_phases,
-                        structure) -> dict:
-    """One row of ``amplitudes.csv``: dimensional amplitudes, phases and the FD values at
-    one section (columns with units)."""
+def amplitude_rows(case, run) -> list[dict]:
+    """The rows of ``amplitudes.csv`` of one run: per point x of the run's deflection
+    outputs (the output sections and the requested points) the dimensional amplitudes,
+    phases and the FD values, with units in the column names; the section loads are NaN
+    at a point that is not an output section."""
     sc = case.scales()
-    row = {"structure": structure, "x [m]": fmt_x(x), "x/L [-]": fmt_x(round(x / case.length, 9))}
-    for key, name, unit, scale in (("M", "bending_moment", "N m", sc["M"]),
-                                   ("V", "shear_force", "N", sc["V"]),
-                                   ("w", "deflection", "m", case.wave_amplitude)):
-        if key not in amplitudes:
-            continue
-        row[f"{name} [{unit}]"] = amplitudes[key][j]
-        row[f"{name} FD [{unit}]"] = reference[key][j]
-        row[f"{name} phase [deg]"] = phases[key][j]
-        row[f"{name} phase FD [deg]"] = reference_phases[key][j]
-        if key != "w":
-            row[f"{name}/{_SCALE_NAME[key]} [-]"] = amplitudes[key][j] / scale
-        else:
-            row["deflection/A [-]"] = amplitudes[key][j] / scale
-    return row
+    sections = [round(float(v), 9) for v in run.x_section]
+    rows = []
+    for k, x in enumerate(run.x_deflection):
+        j = sections.index(x) if x in sections else None
+        row = {"structure": run.structure, "x [m]": fmt_x(x),
+               "x/L [-]": fmt_x(round(x / case.length, 9))}
+        for key, name, unit, scale in (("M", "bending_moment", "N m", sc["M"]),
+                                       ("V", "shear_force", "N", sc["V"]),
+                                       ("w", "deflection", "m", case.wave_amplitude)):
+            if key not in run.amplitudes:
+                continue
+            i = k if key == "w" else j
+            row[f"{name} [{unit}]"] = _at(run.amplitudes, key, i)
+            row[f"{name} FD [{unit}]"] = _at(run.reference, key, i)
+            row[f"{name} phase [deg]"] = _at(run.phases, key, i)
+            row[f"{name} phase FD [deg]"] = _at(run.reference_phases, key, i)
+            row[f"{name}/{_SCALE_NAME[key]} [-]"] = _at(run.amplitudes, key, i) / scale
+        rows.append(row)
+    return rows
 
 
-_SCALE_NAME = {"M": "(rho g A L^2 B)", "V": "(rho g A L B)"}
+def _at(values: dict, key: str, i) -> float:
+    return math.nan if i is None else float(values[key][i])
+
+
+_SCALE_NAME = {"M": "(rho g A L^2 B)", "V": "(rho g A L B)", "w": "A"}
 
 
 #: the nondimensional RAO quantities: row key -> (variable, normalisation, long name)
@@ -239,13 +338,18 @@ RAO_QUANTITIES = {
 def rao_dataset(case, rows, prepared=None) -> xr.Dataset:
     """``rao.nc``: the RAOs of a sweep over (structure, lambda_over_L, x), co-simulation and
     frequency domain (``_fd``), nondimensional with their normalisation in the attributes,
-    phases in degrees relative to the wave crest at midship."""
+    phases in degrees relative to the wave crest at midship; the deflection over
+    (structure, lambda_over_L, x_deflection), at the rows' ``x_deflection`` (default the
+    output sections)."""
     structures = sorted({r["structure"] for r in rows}, key=["modal", "fem"].index)
     lols = sorted({float(r["lambda_over_L"]) for r in rows})
-    n_s, n_l, n_x = len(structures), len(lols), len(case.x_sections)
+    xw = _rows_deflection_x(case, rows)
+    n_s, n_l = len(structures), len(lols)
     sc = dict(case.scales(), w=case.wave_amplitude)
     data = {}
     for key, (name, norm, long) in RAO_QUANTITIES.items():
+        dim = SECTION_DIM[name]
+        n_x = len(xw) if key == "w" else len(case.x_sections)
         for suffix, amp_key, ph_key in (("", "amplitudes", "phases"),
                                         ("_fd", "reference", "reference_phases")):
             A = np.full((n_s, n_l, n_x), np.nan)
@@ -257,9 +361,9 @@ def rao_dataset(case, rows, prepared=None) -> xr.Dataset:
                 A[i, k] = np.asarray(r[amp_key][key]) / sc[key]
                 P[i, k] = np.asarray(r.get(ph_key, {}).get(key, [np.nan] * n_x))
             src = "co-simulation" if not suffix else "frequency-domain reference"
-            data[f"{name}_rao{suffix}"] = (("structure", "lambda_over_L", "x"), A, dict(
+            data[f"{name}_rao{suffix}"] = (("structure", "lambda_over_L", dim), A, dict(
                 units="1", long_name=f"{long} ({src})", normalisation=norm))
-            data[f"{name}_phase{suffix}"] = (("structure", "lambda_over_L", "x"), P, dict(
+            data[f"{name}_phase{suffix}"] = (("structure", "lambda_over_L", dim), P, dict(
                 units="degree", long_name=f"{long} phase relative to the wave crest at "
                                           f"midship ({src})"))
     xs = np.asarray(case.x_sections, float)
@@ -269,7 +373,12 @@ def rao_dataset(case, rows, prepared=None) -> xr.Dataset:
         "lambda_over_L": ("lambda_over_L", lols, dict(units="1", long_name="wave length / L")),
         "omega": ("lambda_over_L", omega, dict(units="rad/s", long_name="wave frequency")),
         "x": ("x", xs, dict(units="m", long_name="x of the output section")),
-        "x_over_L": ("x", np.round(xs / case.length, 9), dict(units="1"))})
+        "x_over_L": ("x", np.round(xs / case.length, 9), dict(units="1")),
+        "x_deflection": ("x_deflection", xw, dict(
+            units="m", long_name="x of the deflection output (the output sections and the "
+                                 "requested points)")),
+        "x_deflection_over_L": ("x_deflection", np.round(xw / case.length, 9),
+                                dict(units="1"))})
     out.attrs.update(provenance(case))
     out.attrs.update(title=f"{case.name}: response amplitude operators",
                      normalisation="VBM / (rho g A L^2 B), VSF / (rho g A L B), w / A, "
@@ -277,6 +386,15 @@ def rao_dataset(case, rows, prepared=None) -> xr.Dataset:
                      rho=case.rho, g=case.g, wave_amplitude=case.wave_amplitude,
                      length=case.length, breadth=case.breadth)
     return out
+
+
+def _rows_deflection_x(case, rows) -> np.ndarray:
+    """The deflection points of a sweep's rows (the same for every row)."""
+    sets = {tuple(r.get("x_deflection", case.x_sections)) for r in rows}
+    if len(sets) > 1:
+        raise ValueError(f"the rows of a sweep hold {len(sets)} different sets of deflection "
+                         f"points; allowed: one")
+    return np.asarray(sets.pop() if sets else case.x_sections, float)
 
 
 def write_dataset(out: xr.Dataset, path) -> Path:

@@ -77,6 +77,22 @@ def test_bad_lambda_lists(capsys, tmp_path, text, needle):
            needle)
 
 
+@pytest.mark.parametrize("command", ["run", "rao", "reference"])
+@pytest.mark.parametrize("text, needle", [
+    ("300", "x = 300 m lies outside the hull [0, 286.6] m"),
+    ("-1", "x = -1 m lies outside the hull"),
+    ("10,abc", "give a comma list of numbers"), ("10,,20", "give a comma list of numbers"),
+    ("nan", "x = nan m must be a finite number"), ("inf", "must be a finite number"),
+    ("143.35", "share the column tag x/L = 0.500"),
+])
+def test_bad_deflection_points(capsys, tmp_path, command, text, needle):
+    argv = [command, f"--deflection-x={text}", "--structure", "modal", "--out",
+            str(tmp_path / "o")]
+    err = _check(argv, capsys, 2, f"error: --deflection-x {text!r}: ", needle)
+    assert err.strip().count("\n") == 0, err
+    assert not list((tmp_path / "o").glob("*.nc"))        # refused before any run
+
+
 def test_out_naming_a_file_or_a_folder(capsys, tmp_path, afile):
     for cmd in (["run"], ["rao"], ["reference"], ["coupling-study"]):
         _check(cmd + ["--out", str(afile)], capsys, 2, "is a file; give a folder")

@@ -7,10 +7,13 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from ..schemes import DEFAULT_SCHEME, RUN_SCHEMES
 from .common import (Bar, add_case, add_structure, ints, lambdas, out_file, out_folder,
                      positive_float,
                      positive_int, write_csv)
+from .sweeps import add_coarse, add_deflection_x, deflection_x
 
 EXTRAPOLATIONS = ["hold", "linear", "quadratic"]
 
@@ -30,6 +33,12 @@ def _run_figures(case, runs, out, tag):
         plots.distribution_figure(runs, "V", sc["V"], case.length, r"VSF / $\rho g A L B$",
                                   f"{case.name}: VSF amplitude along the hull, {tag}",
                                   out / "fig10_vsf_along.png")]
+    files.append(plots.deflection_figure(
+        case, [dict(structure=r.structure, lambda_over_L=r.lambda_over_L,
+                    wave_amplitude=r.wave_amplitude, x_deflection=r.x_deflection,
+                    amplitudes=r.amplitudes, reference=r.reference) for r in runs],
+        f"{case.name}: deflection amplitude along the hull, {tag}",
+        out / "deflection_along.png"))
     return files, j, jq
 
 
@@ -44,6 +53,7 @@ def cmd_run(args) -> int:
     amp = dict(amplitude=getattr(args, "amplitude", None),
                steepness=getattr(args, "steepness", None))
     case = replace(base, wave_amplitude=wave_amplitude(base, args.lambda_over_L, **amp))
+    points = deflection_x(args, base)
     out = out_folder(args.out)
     runs = []
     for kind in structures(args.structure):
@@ -55,15 +65,12 @@ def cmd_run(args) -> int:
             r = wave_run(base, kind, args.lambda_over_L, dt=args.dt, prepared=p, out_dir=out,
                          progress=bar, scheme=scheme(args.scheme,
                                                      extrapolation=args.extrapolation),
-                         froude_krylov=fk, **amp, **periods)
+                         froude_krylov=fk, deflection_x=points, **amp, **periods)
         finally:
             bar.close()
         runs.append(r)
-    from ..results import amplitude_table_row
-    rows = [amplitude_table_row(case, x, j, r.amplitudes, r.phases, r.reference,
-                                r.reference_phases, r.structure)
-            for r in runs for j, x in enumerate(r.x_section)]
-    write_csv(out / "amplitudes.csv", rows)
+    from ..results import amplitude_rows
+    write_csv(out / "amplitudes.csv", [row for r in runs for row in amplitude_rows(case, r)])
     write_csv(out / "harmonics.csv", [h for r in runs for h in r.harmonics])
     files, j, jq = _run_figures(case, runs, out, f"lambda/L = {args.lambda_over_L:g}")
     print(f"{case.name}, lambda/L = {args.lambda_over_L:g}, omega = "
@@ -76,6 +83,11 @@ def cmd_run(args) -> int:
         print(f"{r.structure:>9} {r.amplitudes['M'][j]:13.5e} {r.reference['M'][j]:13.5e} "
               f"{r.error('M', j):9.2e} {r.amplitudes['V'][jq]:12.5e} {r.reference['V'][jq]:12.5e} "
               f"{r.error('V', jq):9.2e}")
+    for r in runs:
+        jw = int(np.argmin(np.abs(np.asarray(r.x_deflection) - r.x_section[j])))
+        a, a_fd = r.amplitudes["w"][jw], r.reference["w"][jw]
+        print(f"{r.structure:>9} midship deflection |w|/A {a / r.wave_amplitude:.5f}, FD "
+              f"{a_fd / r.wave_amplitude:.5f}, err {a / a_fd - 1:.2e}")
     _print_harmonics(runs, j)
     print(f"wrote {out}/ (amplitudes.csv, harmonics.csv, NetCDF + CSV time series, "
           f"{', '.join(f.name for f in files)})")
@@ -101,24 +113,28 @@ def cmd_reference(args) -> int:
     from ..hydrodynamics.database import load_database
     from ..studies.runs import reference_amplitudes
     from ..studies.sweeps import rao_table, rao_units
+    from ..results import deflection_points, section_tag
     case = resolve(args.case)
     lols = lambdas(args.lambda_over_L)
+    xw = deflection_points(case, deflection_x(args, case))
     omegas = [case.wave_frequency(x) for x in lols]
     raw = []
     for kind in structures(args.structure):
         basis = basis_of(kind)
         fd = response(case, kind, load_database(case, basis, coarse=args.coarse), omegas)
         for k, (lol, om) in enumerate(zip(lols, omegas)):
-            amp, ph = reference_amplitudes(fd, case, basis, k)
+            amp, ph = reference_amplitudes(fd, case, basis, k, xw)
             raw.append(dict(structure=kind, lambda_over_L=lol, omega=om, reference=amp,
-                            reference_phases=ph))
+                            reference_phases=ph, x_deflection=xw))
     rows = rao_table(case, raw, reference_only=True)
     path = write_csv(out_folder(args.out) / "reference.csv", rows, units=rao_units)
-    tag = f"M_nd@{case.x_sections[case.midship_section] / case.length:.3f}"
-    print(f"{'structure':>9} {'lambda/L':>8} {'omega':>8} {'heave':>8} {'pitch':>8} {tag:>12}")
+    tag = f"M_nd@{section_tag(case.x_sections[case.midship_section], case.length)}"
+    tw = "w_nd" + tag[4:]
+    print(f"{'structure':>9} {'lambda/L':>8} {'omega':>8} {'heave':>8} {'pitch':>8} {tag:>12} "
+          f"{tw:>12}")
     for d in rows:
         print(f"{d['structure']:>9} {d['lambda_over_L']:8.3f} {d['omega']:8.4f} "
-              f"{d['heave']:8.4f} {d['pitch']:8.4f} {d[tag]:12.5f}")
+              f"{d['heave']:8.4f} {d['pitch']:8.4f} {d[tag]:12.5f} {d[tw]:12.5f}")
     print(f"wrote {path}")
     return 0
 
@@ -209,8 +225,8 @@ def register(sub) -> None:
     s.add_argument("--dt", type=positive_float, default=None, help="step (s), default T/50")
     s.add_argument("--t-end", type=positive_float, default=None, help="run length (s), default 40 T")
     add_wave_options(s)
-    s.add_argument("--coarse", action="store_true",
-                   help="coarse hydrodynamic database (shipped for issc_6750teu)")
+    add_coarse(s)
+    add_deflection_x(s)
     s.add_argument("--out", default="results/run")
     s.set_defaults(func=cmd_run)
 
@@ -231,7 +247,7 @@ def register(sub) -> None:
     add_case(s)
     add_structure(s)
     s.add_argument("--lambda-over-L", default="0.3:3.0:28")
-    s.add_argument("--coarse", action="store_true",
-                   help="coarse hydrodynamic database (shipped for issc_6750teu)")
+    add_coarse(s)
+    add_deflection_x(s)
     s.add_argument("--out", default="results/reference")
     s.set_defaults(func=cmd_reference)

@@ -4,22 +4,55 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .common import (Bar, add_case, add_structure, lambdas, out_folder, positive_float,
-                     positive_int, write_csv)
+from .common import (Bar, add_case, add_structure, floats, lambdas, out_folder,
+                     positive_float, positive_int, write_csv)
 from .loads import add_design_options
 
 
+def add_coarse(s) -> None:
+    """``--coarse``: the coarse database variant (``run``, ``rao``, ``reference``)."""
+    s.add_argument("--coarse", action="store_true",
+                   help="the coarse hydrodynamic database variant (fewer frequencies; shipped "
+                        "for issc_6750teu, built by a BEM solve for another case); default: "
+                        "the full database")
+
+
+def add_deflection_x(s) -> None:
+    """``--deflection-x X1,X2,...`` (``run``, ``rao``, ``reference``)."""
+    s.add_argument("--deflection-x", default=None, metavar="X1,X2,...",
+                   help="points x (m, from the aft end or the AP, inside the hull) where the "
+                        "deflection is output besides the output sections; default: the "
+                        "output sections only")
+
+
+def deflection_x(args, case) -> tuple:
+    """The points of ``--deflection-x`` (m), checked against the case (a ValueError names
+    the option and what is wrong, before anything runs)."""
+    from ..results import deflection_points
+    text = getattr(args, "deflection_x", None)
+    if text is None:
+        return ()
+    values = floats(text, "--deflection-x")
+    try:
+        deflection_points(case, values)
+    except ValueError as err:
+        raise ValueError(f"--deflection-x {text!r}: {err}") from None
+    return values
+
+
 def cmd_rao(args) -> int:
-    """RAO sweep (local processes or a dask cluster), rao.csv and figures 5 and 8."""
+    """RAO sweep (local processes or a dask cluster), rao.csv, figures 5 and 8 and the
+    deflection along the hull."""
     from .. import plots
     from ..case import resolve, structures
     from ..studies.journal import Journal
-    from ..results import rao_dataset, write_dataset
+    from ..results import rao_dataset, section_tag, write_dataset
     from ..studies.runs import with_froude_krylov
     from ..studies.sweeps import at_case_amplitude, rao_sweep, rao_table, rao_units
     case = with_froude_krylov(resolve(args.case), getattr(args, "froude_krylov", None))
     kinds = structures(args.structure)
     lols = lambdas(args.lambda_over_L)
+    points = deflection_x(args, case)
     out = out_folder(args.out)
     journal = Journal(out / "rao.jsonl", resume=getattr(args, "resume", False))
     t0 = time.perf_counter()
@@ -29,7 +62,7 @@ def cmd_rao(args) -> int:
                          scheduler=args.scheduler, radiation=args.radiation, progress=bar,
                          journal=journal, coarse=getattr(args, "coarse", False),
                          amplitude=getattr(args, "amplitude", None),
-                         steepness=getattr(args, "steepness", None))
+                         steepness=getattr(args, "steepness", None), deflection_x=points)
     finally:
         bar.close()
     table = rao_table(case, rows)
@@ -38,20 +71,25 @@ def cmd_rao(args) -> int:
     xs = list(case.x_sections)
     j = case.midship_section
     jq = case.section_index(case.length / 4)
-    tm, tv = f"{xs[j] / case.length:.3f}", f"{xs[jq] / case.length:.3f}"
+    tm, tv = section_tag(xs[j], case.length), section_tag(xs[jq], case.length)
     plots.rao_figure(table, f"M_nd@{tm}", r"VBM / $\rho g A L^2 B$",
                      f"{case.name}: VBM RAO at x/L = {tm}", out / "fig5_vbm_rao.png")
     plots.rao_figure(table, f"V_nd@{tv}", r"VSF / $\rho g A L B$",
                      f"{case.name}: VSF RAO at x/L = {tv}", out / "fig8_vsf_rao.png")
+    plots.deflection_figure(case, rows, f"{case.name}: deflection amplitude along the hull",
+                            out / "deflection_rao_along.png")
     worst = max(abs(r[f"M_nd@{tm}"] / r[f"M_nd@{tm}_fd"] - 1) for r in table)
+    worst_w = max(abs(r[f"w_nd@{tm}"] / r[f"w_nd@{tm}_fd"] - 1) for r in table)
     peak = max(table, key=lambda r: r[f"M_nd@{tm}_fd"])
     where = f"dask scheduler {args.scheduler}" if args.scheduler else \
         f"{args.processes} local processes"
     print(f"{len(table)} points in {time.perf_counter() - t0:.1f} s ({where}, radiation "
           f"{args.radiation}); midship VBM: largest co-simulation vs FD difference {worst:.2e}, "
           f"FD peak {peak[f'M_nd@{tm}_fd']:.4f} at lambda/L = {peak['lambda_over_L']:.3f}"
-          f" (Froude-Krylov {case.froude_krylov})")
-    print(f"wrote {out}/rao.csv, rao.nc, fig5_vbm_rao.png, fig8_vsf_rao.png")
+          f" (Froude-Krylov {case.froude_krylov}); midship deflection: largest difference "
+          f"{worst_w:.2e}")
+    print(f"wrote {out}/rao.csv, rao.nc, fig5_vbm_rao.png, fig8_vsf_rao.png, "
+          f"deflection_rao_along.png")
     return 0
 
 
@@ -128,8 +166,8 @@ def register(sub) -> None:
                    help="Froude-Krylov and hydrostatic loads: linear (the database's) or "
                         "nonlinear (on the instantaneous wetted hull, docs/nonlinear-loads.md);"
                         " default the case's hydro.froude_krylov")
-    s.add_argument("--coarse", action="store_true",
-                   help="coarse hydrodynamic database (shipped for issc_6750teu)")
+    add_coarse(s)
+    add_deflection_x(s)
     s.add_argument("--out", default="results/rao")
     s.add_argument("--resume", action="store_true",
                    help="keep the points already in OUT/rao.jsonl, run the rest")

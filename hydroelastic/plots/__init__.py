@@ -1,7 +1,7 @@
 """Figures (matplotlib, Agg; PNG files written atomically, :func:`common.save`).
 
-- :mod:`.paper`: the paper's result figures 5-10 (RAOs, time signals, distributions),
-  written by ``hydroelastic demo`` / ``run`` / ``rao``;
+- :mod:`.paper`: the paper's result figures 5-10 (RAOs, time signals, distributions) and
+  the deflection along the hull, written by ``hydroelastic demo`` / ``run`` / ``rao``;
 - :mod:`.geometry`: the BEM mesh and lid (fig. 1), the flexible modes (figs. 2-3);
 - :mod:`.hydro`: the radiation IRFs with the memory time (fig. 4), A, B, |X| with
   A_inf, the state-space fit against the IRF;
@@ -21,7 +21,7 @@ from .common import DPI, STYLE, save
 from .geometry import mesh_figure, modes_figure
 from .history import run_history_figure
 from .hydro import coefficients_figure, irf_figure, state_space_figure
-from .paper import distribution_figure, rao_figure, time_signal_figure
+from .paper import deflection_figure, distribution_figure, rao_figure, time_signal_figure
 
 LOG = logging.getLogger(__name__)
 
@@ -30,9 +30,9 @@ CASE_FIGURES = ("fig1_mesh.png", "fig2_3_modes.png", "fig4_irf.png", "hydro_coef
                 "state_space_fit.png")
 
 __all__ = ["CASE_FIGURES", "DPI", "STYLE", "CaseFigures", "case_figures",
-           "coefficients_figure", "distribution_figure", "irf_figure", "mesh_figure",
-           "modes_figure", "rao_figure", "run_history_figure", "save", "state_space_figure",
-           "time_signal_figure", "write_case_figures"]
+           "coefficients_figure", "deflection_figure", "distribution_figure", "irf_figure",
+           "mesh_figure", "modes_figure", "rao_figure", "run_history_figure", "save",
+           "state_space_figure", "time_signal_figure", "write_case_figures"]
 
 
 @dataclass

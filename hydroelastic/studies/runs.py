@@ -18,7 +18,7 @@ import numpy as np
 
 from ..coupling import coupled_system
 from ..frequency_domain import response
-from ..results import run_dataset, write_run
+from ..results import deflection_points, run_dataset, write_run
 from ..schemes import scheme as named_scheme, scheme_name
 from .checks import check_run
 from .prepare import prepare
@@ -53,6 +53,7 @@ class WaveRun:
     dataset: object = None             # the self-describing Dataset (hydroelastic.results)
     wave_amplitude: float = math.nan   # A (m) of the run
     harmonics: list = field(default_factory=list)     # rows of harmonic_table
+    x_deflection: tuple = ()           # x (m) of amplitudes["w"]: sections + requested points
 
     def error(self, name, j):
         return self.amplitudes[name][j] / self.reference[name][j] - 1
@@ -181,10 +182,11 @@ def wave_system(case, structure: str, lambda_over_L: float, *, dt=None, periods=
     return system, p, omega
 
 
-def steady_amplitudes(ds, case, basis: str, omega: float):
+def steady_amplitudes(ds, case, basis: str, omega: float, x_deflection=None):
     """Steady amplitudes and phases (deg, relative to the wave crest at midship) of M[j],
-    V[j], the deflection at the sections, heave (q[1]) and pitch (q[2]) of a run, and
-    whether the section loads and the heave passed the settle test.
+    V[j], the deflection at ``x_deflection`` (m, default the output sections), heave
+    (q[1]) and pitch (q[2]) of a run, and whether the section loads and the heave passed
+    the settle test.
 
     Returns ``(amplitudes, phases, settled)``, dicts of arrays keyed M, V, w, heave, pitch.
     """
@@ -196,7 +198,8 @@ def steady_amplitudes(ds, case, basis: str, omega: float):
         Y = np.stack([ds[f"structure.{key}[{j + 1}]"].values for j in range(n)], axis=1)
         amps[key], phases[key], settled = _fits(t, Y, omega)
         ok &= settled
-    amps["w"], phases["w"], _ = _fits(t, recorded_deflection(ds, case, basis), omega)
+    amps["w"], phases["w"], _ = _fits(t, recorded_deflection(ds, case, basis, x_deflection),
+                                      omega)
     for key, q in (("heave", 1), ("pitch", 2)):
         a, p, settled = _fit(t, ds[f"structure.q[{q}]"].values, omega)
         amps[key], phases[key] = np.array([a]), np.array([p])
@@ -205,12 +208,16 @@ def steady_amplitudes(ds, case, basis: str, omega: float):
     return amps, phases, bool(ok)
 
 
-def reference_amplitudes(fd, case, basis: str, k: int = 0):
+def reference_amplitudes(fd, case, basis: str, k: int = 0, x_deflection=None):
     """Amplitudes and phases of the frequency-domain response at its k-th frequency, with
-    the same keys as :func:`steady_amplitudes`."""
-    from ..results import phase_deg, section_basis
+    the same keys as :func:`steady_amplitudes` (the deflection at ``x_deflection``, m,
+    default the output sections) and ``w_line``: the deflection on
+    :func:`hydroelastic.results.deflection_line_x` (the line along the hull)."""
+    from ..results import deflection, deflection_line_x, phase_deg
+    W = fd["w"].values[k]
     X = dict(M=fd["bending_moment"].values[k], V=fd["shear_force"].values[k],
-             w=fd["w"].values[k] @ section_basis(case, basis),
+             w=deflection(W, case, basis, x_deflection),
+             w_line=deflection(W, case, basis, deflection_line_x(case)),
              heave=np.atleast_1d(fd["heave"].values[k]),
              pitch=np.atleast_1d(fd["pitch"].values[k]))
     return ({key: np.abs(v) for key, v in X.items()},
@@ -220,10 +227,14 @@ def reference_amplitudes(fd, case, basis: str, k: int = 0):
 def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PERIODS,
              scheme: Scheme | str | None = None, prepared=None, out_dir=None, progress=None,
              hydro_parameters=None, structure_parameters=None, amplitude=None,
-             steepness=None, froude_krylov=None) -> WaveRun:
+             steepness=None, froude_krylov=None, deflection_x=()) -> WaveRun:
     """Regular head wave of length lambda_over_L * L, amplitude from the case (or
     ``amplitude`` m, or ``steepness`` H / lambda); ``froude_krylov`` as
-    :func:`wave_system`.  The run's ``harmonics`` hold :func:`harmonic_table`."""
+    :func:`wave_system`.  The run's ``harmonics`` hold :func:`harmonic_table`; its
+    deflection is at the output sections and at the points ``deflection_x`` (m, inside
+    the hull: :func:`hydroelastic.results.deflection_points`), ``run.x_deflection``."""
+    from ..case import resolve
+    xw = deflection_points(resolve(case), deflection_x)       # bad points fail first
     p = prepared or prepare(with_froude_krylov(case, froude_krylov), structure)
     omega = p.case.wave_frequency(lambda_over_L)
     A = wave_amplitude(p.case, lambda_over_L, amplitude, steepness)
@@ -243,15 +254,17 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
         if out_dir is not None and getattr(err, "results", None) is not None:
             status = "interrupted" if isinstance(err, KeyboardInterrupt) else \
                 f"failed: {str(err).splitlines()[0]}"
-            write_run(run_dataset(case, err.results, p, system, status=status), out_dir, stem)
+            write_run(run_dataset(case, err.results, p, system, status=status,
+                                  x_deflection=xw), out_dir, stem)
         raise
     xs = np.asarray(case.x_sections)
-    amplitudes, phases, settled = steady_amplitudes(ds, case, p.basis, omega)
+    amplitudes, phases, settled = steady_amplitudes(ds, case, p.basis, omega, xw)
     fd = response(case, structure, p.database, [omega])
-    reference, reference_phases = reference_amplitudes(fd, case, p.basis)
+    reference, reference_phases = reference_amplitudes(fd, case, p.basis, x_deflection=xw)
     run = WaveRun(case.name, structure, lambda_over_L, omega, h, ds, xs,
                   amplitudes=amplitudes, reference=reference, settled=settled,
-                  phases=phases, reference_phases=reference_phases, wave_amplitude=A)
+                  phases=phases, reference_phases=reference_phases, wave_amplitude=A,
+                  x_deflection=xw)
     run.harmonics = harmonic_table(case, run)
     run.dataset = run_dataset(case, ds, p, system, run)
     if out_dir is not None:

@@ -21,6 +21,7 @@ from orchestrator.master import MasterError, run as run_master
 
 from ..case import basis_of, resolve
 from ..frequency_domain import response
+from ..results import deflection_points, section_tag
 from ..schemes import RUN_SCHEMES, scheme
 from .checks import check_run
 from .journal import point_key
@@ -38,7 +39,7 @@ RADIATION = {"convolution": 0, "state-space": 1, "state_space": 1}
 def _rao_job(job):
     """One RAO point: the co-simulation and its amplitude fits (no FD reference)."""
     t0 = time.perf_counter()
-    case, structure, lol, dt, periods, radiation, build_dir, coarse, amp = job
+    case, structure, lol, dt, periods, radiation, build_dir, coarse, amp, xw = job
     p = prepare(case, structure, build_dir, coarse=coarse)
     case = p.case
     hp = {"radiation_model": RADIATION[radiation]} if radiation != "convolution" else None
@@ -46,9 +47,9 @@ def _rao_job(job):
     system, p, omega = wave_system(case, structure, lol, dt=dt, periods=periods, prepared=p,
                                    hydro_parameters=hp, amplitude=A)
     ds = run_master(system)
-    amps, phases, settled = steady_amplitudes(ds, case, p.basis, omega)
+    amps, phases, settled = steady_amplitudes(ds, case, p.basis, omega, xw)
     return dict(structure=structure, lambda_over_L=lol, omega=omega, wave_amplitude=A,
-                step_size=system.step_size, settled=settled,
+                step_size=system.step_size, settled=settled, x_deflection=list(xw),
                 amplitudes={k: v.tolist() for k, v in amps.items()},
                 phases={k: v.tolist() for k, v in phases.items()},
                 seconds=time.perf_counter() - t0, pid=os.getpid())
@@ -57,13 +58,15 @@ def _rao_job(job):
 def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: int = 2,
               scheduler=None, radiation: str = "convolution", build_dir=None,
               progress=None, journal=None, coarse: bool = False, amplitude=None,
-              steepness=None, froude_krylov=None) -> list:
+              steepness=None, froude_krylov=None, deflection_x=()) -> list:
     """RAO points over lambda/L: the co-simulations on the pool, the FD reference beside.
 
     Returns one dict per (structure, lambda/L): ``structure``, ``lambda_over_L``,
     ``omega``, ``step_size``, ``settled``, ``amplitudes`` and ``reference``
-    (``M``, ``V`` per section, ``heave``, ``pitch``), ``seconds``, ``pid``;
-    :func:`rao_table` turns them into the rows of ``rao.csv``.
+    (``M``, ``V`` per section, ``w`` per point of ``x_deflection``, ``heave``,
+    ``pitch``; the reference also ``w_line`` on
+    :func:`hydroelastic.results.deflection_line_x`), ``x_deflection``, ``seconds``,
+    ``pid``; :func:`rao_table` turns them into the rows of ``rao.csv``.
 
     Parameters
     ----------
@@ -81,10 +84,14 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
     froude_krylov : {"linear", "nonlinear"}, optional
         The Hydro FMU's Froude-Krylov model (default the case's
         ``hydro.froude_krylov``; docs/nonlinear-loads.md).
+    deflection_x : sequence of float
+        Points (m) where the deflection is output besides the output sections
+        (:func:`hydroelastic.results.deflection_points`).
     """
     if radiation not in RADIATION:
         raise ValueError(f"radiation = {radiation!r}; allowed: convolution, state-space")
     case = with_froude_krylov(case, froude_krylov)
+    xw = deflection_points(case, deflection_x)        # bad points fail before any run
     amp = dict(amplitude=amplitude, steepness=steepness)
     for lol in lambdas:
         wave_amplitude(case, float(lol), **amp)        # a bad amplitude fails before any run
@@ -99,20 +106,25 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
         fd = response(case, s, p.database, omegas,
                       amplitude=case.wave_amplitude if per_unit is None else 1.0)
         refs[s] = fd
-    jobs = [(case, s, lol, dt, periods, radiation, build_dir, coarse, amp) for s in structures
-            for lol in lambdas]
+    jobs = [(case, s, lol, dt, periods, radiation, build_dir, coarse, amp, xw)
+            for s in structures for lol in lambdas]
+    # the points enter a journal key only when there are others than the sections (the
+    # keys of a sweep at the sections alone are those of the journals before them)
+    extra = {} if xw == deflection_points(case) else {"deflection_x": list(xw)}
     weight = {"fem": 4.0}
     rows = run_jobs(_rao_job, jobs, scheduler=scheduler, processes=processes,
                     progress=progress, journal=journal,
                     key=lambda j: point_key(study="rao", case=case.key(), structure=j[1],
                                             lambda_over_L=j[2], dt=j[3], periods=j[4],
                                             radiation=j[5], coarse=j[7],
-                                            **{k: v for k, v in j[8].items() if v is not None}),
+                                            **{k: v for k, v in j[8].items() if v is not None},
+                                            **extra),
                     cost=lambda j: weight.get(j[1], 1.0) / math.sqrt(j[2]))
     for row in rows:
         fd = refs[row["structure"]]
         k = lambdas.index(row["lambda_over_L"])
-        amp, ph = reference_amplitudes(fd, case, basis_of(row["structure"]), k)
+        amp, ph = reference_amplitudes(fd, case, basis_of(row["structure"]), k, xw)
+        row.setdefault("x_deflection", list(xw))     # a row of a journal from before them
         A = row.setdefault("wave_amplitude", case.wave_amplitude)
         if per_unit is not None:                  # linear: the response to A = 1, times A
             amp = {key: v * A for key, v in amp.items()}
@@ -142,7 +154,8 @@ def rao_table(case, rows, reference_only: bool = False) -> list[dict]:
     section 6) with phases in degrees relative to the wave crest at midship
     (section 2): ``heave`` (heave / A), ``pitch`` (pitch / (A k)), and at each output
     section (tag x/L with 3 decimals) ``M_nd@x/L`` = VBM / (rho g A L^2 B),
-    ``V_nd@x/L`` = VSF / (rho g A L B), ``w_nd@x/L`` = deflection / A and the phases
+    ``V_nd@x/L`` = VSF / (rho g A L B), ``w_nd@x/L`` = deflection / A (at each point of
+    the row's ``x_deflection``, default the output sections) and the phases
     ``M_phase@x/L``, ``V_phase@x/L``, ``w_phase@x/L``.  :func:`rao_units` gives each
     column's unit.  ``reference_only``: rows with the reference alone (``reference.csv``,
     no suffix)."""
@@ -154,18 +167,19 @@ def rao_table(case, rows, reference_only: bool = False) -> list[dict]:
         if amplitudes:        # a run at another amplitude: its A, and its scales
             d["wave_amplitude"] = r["wave_amplitude"]
         case_r = replace(case, wave_amplitude=r.get("wave_amplitude", case.wave_amplitude))
+        xw = r.get("x_deflection", case.x_sections)
         if reference_only:
-            _rao_columns(case_r, d, r["omega"], r["reference"], r["reference_phases"], "")
+            _rao_columns(case_r, d, r["omega"], r["reference"], r["reference_phases"], "", xw)
         else:
             d.update(step_size=r["step_size"], settled=r["settled"])
-            _rao_columns(case_r, d, r["omega"], r["amplitudes"], r.get("phases", {}), "")
+            _rao_columns(case_r, d, r["omega"], r["amplitudes"], r.get("phases", {}), "", xw)
             _rao_columns(case_r, d, r["omega"], r["reference"], r.get("reference_phases", {}),
-                         "_fd")
+                         "_fd", xw)
         table.append(d)
     return _ordered(table)
 
 
-def _rao_columns(case, d, omega, amp, ph, suffix) -> None:
+def _rao_columns(case, d, omega, amp, ph, suffix, x_deflection) -> None:
     sc = dict(case.scales(), w=case.wave_amplitude)
     d["heave" + suffix] = amp["heave"][0] / case.wave_amplitude
     d["pitch" + suffix] = amp["pitch"][0] / (case.wave_amplitude * case.wave_number(omega))
@@ -175,8 +189,8 @@ def _rao_columns(case, d, omega, amp, ph, suffix) -> None:
     for key in ("M", "V", "w"):
         if key not in amp:
             continue
-        for j, x in enumerate(case.x_sections):
-            tag = f"{x / case.length:.3f}"
+        for j, x in enumerate(x_deflection if key == "w" else case.x_sections):
+            tag = section_tag(x, case.length)
             d[f"{key}_nd@{tag}{suffix}"] = amp[key][j] / sc[key]
             if key in ph:
                 d[f"{key}_phase@{tag}{suffix}"] = ph[key][j]
