@@ -26,12 +26,13 @@ import numpy as np
 
 from fmus.structure.beam import Table
 
-from .case_checks import (CaseError, EXTRAPOLATE, MAX_CASE_BYTES, MAX_ELASTIC_MODES,
-                          MAX_ELEMENTS, MAX_HEADINGS, MAX_N_OMEGA, MAX_SECTIONS, MAX_SWEEP,
-                          MAX_TABLE_POINTS, MESH_FORMATS, as_integer, as_number, boolean,
-                          case_name, check_case, check_covers, check_keys, check_mass,
-                          check_mesh_depth, description, integer, lid_setting, mesh_path,
-                          number, number_list, segments_csv, show, string, type_name)
+from .case_checks import (CaseError, DEFLECTIONS, EXTRAPOLATE, MAX_CASE_BYTES,
+                          MAX_ELASTIC_MODES, MAX_ELEMENTS, MAX_HEADINGS, MAX_N_OMEGA,
+                          MAX_SECTIONS, MAX_SECTION_MODULUS_M3, MAX_SWEEP, MAX_TABLE_POINTS,
+                          MESH_FORMATS, as_integer, as_number, boolean, case_name, check_case,
+                          check_covers, check_keys, check_mass, check_mesh_depth, description,
+                          integer, lid_setting, mesh_path, number, number_list, segments_csv,
+                          show, string, type_name)
 from .dispersion import frequency_from_wavelength, wavenumber
 
 LOG = logging.getLogger(__name__)
@@ -76,6 +77,7 @@ KEYS = {
     "hydro": ("headings_deg", "omega_min", "omega_max", "n_omega", "panel_size",
               "memory_time", "irf_dt", "lid", "froude_krylov"),
     "waves": ("lambda_over_L", "amplitude"),
+    "loads": ("section_modulus_m3", "scf", "deflection"),
 }
 TABLES = tuple(k for k in KEYS if k)
 _TABLE = ("kind", "x", "per_length", "extrapolate", "balance_to_displacement",
@@ -123,7 +125,7 @@ class Case:
     lambda_over_L: tuple          # (first, last, count) for RAO sweeps
     wave_amplitude: float
     source: str = ""
-    extra: dict = field(default_factory=dict)   # always {}: unknown tables are errors
+    extra: dict = field(default_factory=dict)   # {"loads": {...}} with a [loads] table, else {}
     lid: object = "auto"          # hydro.lid: "auto", True or False (hydrodynamics.mesh)
     froude_krylov: str = "linear"  # hydro.froude_krylov: "linear" or "nonlinear" (Hydro FMU)
 
@@ -140,6 +142,8 @@ class Case:
             d.pop("lid")
         if d.get("froude_krylov") == "linear":      # the default: keys as before it
             d.pop("froude_krylov")
+        # [loads] (section moduli, SCF, deflection kind) is post-processing: not in the key
+        d["extra"] = {k: v for k, v in d["extra"].items() if k != "loads"}
         if self.mesh_file:       # the mesh's content, not where the case is installed
             d["mesh_sha"] = hashlib.sha256(Path(self.mesh_file).read_bytes()).hexdigest()
             d["mesh_file"] = Path(self.mesh_file).name
@@ -266,9 +270,12 @@ def from_dict(data: dict, base_dir: Path = CASES_DIR, source: str = "") -> Case:
     hull = _hull(t["hull"], base_dir)
     mass, mass_options = _mass(t["mass"], "mass" in data, base_dir, hull)
     EI, ei_extrapolate = _stiffness(t["stiffness"], hull["mesh_scale"])
+    structure = _structure(t["structure"], hull)
     case = Case(name=name, description=desc, **hull, **_environment(t["environment"]),
-                **mass, bending_stiffness=EI, **_structure(t["structure"], hull),
-                **_hydro(t["hydro"], hull), **_waves(t["waves"]), source=source, extra={})
+                **mass, bending_stiffness=EI, **structure,
+                **_hydro(t["hydro"], hull), **_waves(t["waves"]), source=source,
+                extra={"loads": _loads(data["loads"], len(structure["x_sections"]))}
+                if "loads" in data else {})
     check_case(case)
     if isinstance(case.mass, Table):
         check_covers(case.mass, "mass", case, mass_options["extrapolate"])
@@ -443,3 +450,36 @@ def _waves(t: dict) -> dict:
                         f"with 0 < first < last")
     return dict(lambda_over_L=(first, last, count),
                 wave_amplitude=number(t, "amplitude", "waves", 1.0, positive=True, unit=" in m"))
+
+
+def _loads(t: dict, n_sections: int) -> dict:
+    """``[loads]``: section moduli (m3; a number or one per output section), the stress
+    concentration factor and the deflection kind of the design loads (docs/cases.md)."""
+    out = {}
+    z = t.get("section_modulus_m3")
+    name = "loads.section_modulus_m3"
+    allowed = (f"a number (m3, every output section) or a list of {n_sections} numbers, "
+               f"one per output section, each > 0 and <= {MAX_SECTION_MODULUS_M3:g}")
+    if z is not None:
+        if isinstance(z, list):
+            if len(z) != n_sections:
+                raise CaseError(f"{name} = {show(z)} holds {len(z)} values for {n_sections} "
+                                f"output sections; allowed: {allowed}")
+            vals = [as_number(v, f"{name}[{i}]", positive=True, unit=" in m3")
+                    for i, v in enumerate(z)]
+        elif isinstance(z, bool) or not isinstance(z, (int, float)):
+            raise CaseError(f"{name} = {show(z)} is {type_name(z)}; expected {allowed}")
+        else:
+            vals = [as_number(z, name, positive=True, unit=" in m3")]
+        big = [v for v in vals if v > MAX_SECTION_MODULUS_M3]
+        if big:
+            raise CaseError(f"{name}: {big[0]:g} m3 is above {MAX_SECTION_MODULUS_M3:g} m3, "
+                            f"not a ship's section modulus (a 300 m ship has ~20-60 m3); "
+                            f"allowed: {allowed}")
+        out["section_modulus_m3"] = vals if isinstance(z, list) else vals[0]
+    if "scf" in t:
+        out["scf"] = number(t, "scf", "loads", positive=True,
+                            unit=" (stress concentration factor on M / Z)")
+    if "deflection" in t:
+        out["deflection"] = string(t, "deflection", "loads", choices=DEFLECTIONS)
+    return out

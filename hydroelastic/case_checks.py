@@ -54,6 +54,11 @@ MAX_CSV_BYTES = 1e6
 MAX_CASE_BYTES = 1e6
 MAX_DESCRIPTION = 2000
 MASS_TOLERANCE = 0.05        # |total mass / (rho x displaced volume) - 1|
+MAX_SECTION_MODULUS_M3 = 1e3  # loads.section_modulus_m3: above it not a ship's (units m3)
+
+#: ``loads.deflection``: the deflection of the design-load statistics, the hull girder's
+#: elastic deflection or the total (hydroelastic.loads.deflection)
+DEFLECTIONS = ("elastic", "total")
 
 NAME_RE = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]{0,63}")
 NAME_RULE = ("1 to 64 ASCII letters, digits, '_', '-' or '.', not starting with '.' "

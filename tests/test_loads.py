@@ -15,7 +15,10 @@ structure 5 seeds x 900 s (852 s of statistics each), FE structure 2 seeds x 500
   very same wave components within 1 % (no statistical uncertainty left; what remains is
   the start transient and the time step);
 - the MPM: the mean over seeds of the Weibull-fit MPMs against the Rayleigh MPM at 3
-  standard errors of that mean (from the seed spread).
+  standard errors of that mean (from the seed spread);
+- the same for the hull girder's elastic deflection at midship (m; the displacement
+  minus the rigid-body heave and pitch line, hydroelastic.loads.deflection), from the
+  same records.
 The long versions (20+ seeds, 1800 s, both structures) are in benchmarks/design_loads.py.
 """
 import math
@@ -25,7 +28,7 @@ import pytest
 
 from hydroelastic.case import resolve
 from hydroelastic.cli import main
-from hydroelastic.loads import spectral, short_term
+from hydroelastic.loads import report, spectral, short_term
 from hydroelastic.studies import sea_states
 from hydroelastic.studies.prepare import prepare
 
@@ -69,29 +72,59 @@ def test_each_record_is_the_frequency_domain_response_to_its_own_waves(records, 
         t = rec["time"]
         sel = t >= rec["t_stats_start"]
         wave = spectral.wave_components(rec, rec["wave_duration"], 0.0)
-        for q, key, j in (("M", "M_all", jm), ("V", "V_all", jq)):
+        series = report.record_series(rec, case, tr.deflection)
+        for q, j in (("M", jm), ("V", jq), ("w", jm)):
             fd = spectral.synthesize(tr, wave, t[sel], q, [j])[:, 0]
-            td = rec[key][sel, j]
+            td = series[q][sel, j]
             assert abs(np.std(td) / np.std(fd) - 1) < 0.01, (structure, q, rec["seed"])
-            assert np.std(td - fd) < 0.02 * np.std(fd)
+            assert np.std(td - fd) < 0.02 * np.std(fd), (structure, q, rec["seed"])
 
 
+@pytest.mark.parametrize("quantity", ["M", "w"])
 @pytest.mark.parametrize("structure", ["modal", "fem"])
-def test_time_domain_std_is_sqrt_m0_within_its_uncertainty(records, case, structure):
+def test_time_domain_std_is_sqrt_m0_within_its_uncertainty(records, case, structure,
+                                                           quantity):
+    """Midship VBM and midship elastic deflection (m): the mean TD std of the seeds is
+    the spectral sqrt(m0) within 3 standard errors of that mean."""
     recs = records[structure]
     x = case.x_sections[case.midship_section]
-    rows = [_row(r, "M", x) for r in recs]
+    rows = [_row(r, quantity, x) for r in recs]
+    assert rows[0]["unit"] == spectral.UNITS[quantity]
     fd = rows[0]["fd_std"]
+    assert fd == pytest.approx(math.sqrt(rows[0]["fd_m0"]), rel=1e-12)
     rec = recs[0]
     spread = spectral.random_phase_spread(
         _transfer(case, structure), rec, rec["wave_duration"], rec["t_stats_start"],
-        rec["dt"], case.midship_section, "M", seeds=range(1000, 1040), sample_dt=1.0)
+        rec["dt"], case.midship_section, quantity, seeds=range(1000, 1040), sample_dt=1.0)
     se = spread["std"] / math.sqrt(len(recs))
     assert spread["std"] < rows[0]["fd_std_se_gauss"]         # less than a Gaussian process
     assert se / fd < (0.035 if structure == "modal" else 0.07)  # "a few percent"
     td = np.mean([r["td_std"] for r in rows])
+    print(f"\n{structure} {quantity} midship: TD std / sqrt(m0) = {td / fd:.4f} +- "
+          f"{se / fd:.4f} (n = {len(rows)}), sqrt(m0) = {fd:.4g} {rows[0]['unit']}")
     assert abs(td - fd) < 3 * se, (td / fd - 1, se / fd)
     assert abs(spread["mean"] - fd) < 3 * spread["std"] / math.sqrt(spread["n"])
+
+
+def test_deflection_is_the_elastic_part_through_the_basis(case):
+    """elastic = the sum of the elastic modes (modal basis: the rigid line removed
+    exactly); total = the basis map of the interface dofs; FE and modal agree."""
+    from hydroelastic.frequency_domain import response
+    from hydroelastic.loads.deflection import girder_deflection, rigid_line
+    from hydroelastic.structure import basis_from_case
+    tr = _transfer(case, "modal")
+    om = tr.omega[::10]
+    r = response(case, "modal", prepare(case, "modal").database, om, amplitude=1.0)
+    phi = basis_from_case(case, "modal")(np.asarray(case.x_sections))
+    W = r["w"].values
+    np.testing.assert_allclose(tr.at("w", om), W[:, 2:] @ phi[2:], rtol=0,
+                               atol=1e-12 * np.abs(W @ phi).max())
+    total = girder_deflection(W @ phi, r["heave"].values, r["pitch"].values, case, "total")
+    np.testing.assert_array_equal(total, W @ phi)
+    np.testing.assert_allclose(rigid_line(case), phi[:2], atol=1e-12)
+    fem = _transfer(case, "fem").at("w", om)
+    jm = case.midship_section
+    assert np.abs(fem[:, jm] - tr.at("w", om)[:, jm]).max() < 0.02 * np.abs(fem[:, jm]).max()
 
 
 def test_narrow_band_peaks_are_rayleigh(records, case):
@@ -167,7 +200,8 @@ def test_sea_states_command_writes_design_values_and_resumes(tmp_path, capsys, c
                  "peaks_springing.png", "vbm_wave.nc"):
         assert (out / name).is_file(), name
     rows = list(csv.DictReader((out / "short_term.csv").open()))
-    assert len(rows) == 2 * 2 * len(case.x_sections)
+    assert len(rows) == 2 * 3 * len(case.x_sections)               # M, V and w
+    assert {r["unit"] for r in rows if r["quantity"] == "w"} == {"m"}
     x = repr(case.x_sections[case.midship_section])
     spr = next(r for r in rows if r["name"] == "springing" and r["quantity"] == "M"
                and r["x_section"] == x)
@@ -176,6 +210,13 @@ def test_sea_states_command_writes_design_values_and_resumes(tmp_path, capsys, c
     with xr.open_dataset(out / "loads_springing.nc") as ds:
         n = int(np.isfinite(ds["M_peaks"].values[:, case.midship_section]).sum())
         assert n == int(spr["td_n_peaks"]) and ds["S_M"].dims == ("omega", "x_section")
+        for var, unit in (("w_td_std", "m"), ("w_fd_std", "m"), ("w_fd_mpm_rayleigh", "m"),
+                          ("w_td_max_pos", "m"), ("w_fd_m0", "m2"), ("S_w", "m2 s/rad"),
+                          ("w_peaks", "m"), ("M_td_std", "N.m"), ("w_fd_upcrossing_rate_hz",
+                                                                 "Hz")):
+            assert ds[var].attrs["unit"] == unit, var
+    with xr.open_dataset(out / "vbm_springing.nc") as ds:
+        assert ds["w"].attrs["unit"] == "m" and ds["w"].dims == ("time", "x_section")
     assert float(spr["td_std_hf"]) == pytest.approx(float(spr["fd_std_hf"]), rel=0.3)
     fat = {r["name"]: r for r in csv.DictReader((out / "fatigue.csv").open())
            if r["x_section"] == x}
@@ -271,6 +312,77 @@ def test_long_term_and_fatigue_commands(tmp_path, capsys, case):
                                    "damage_narrow_band")]
         assert d[0] <= d[1] <= d[2]
     assert (out3 / "damage_heatmap.png").is_file()
+
+
+def _case_with_loads(tmp_path, loads: str) -> str:
+    """paper_barge's case file with a [loads] table (the same database: [loads] is not in
+    the case key)."""
+    from hydroelastic.case import CASES_DIR
+    f = tmp_path / "barge_loads.toml"
+    f.write_text((CASES_DIR / "paper_barge.toml").read_text() + "\n[loads]\n" + loads + "\n")
+    return str(f)
+
+
+def test_case_file_section_modulus_and_scf_drive_fatigue(tmp_path, capsys, case):
+    """[loads] section_modulus_m3 and scf of a case file: fatigue runs without
+    --section-modulus; SCF 1.2 on Z = 30 m3 is the stress of Z = 25 m3 (the same damage);
+    the option overrides the case; a per-section list works."""
+    import csv
+    few = tmp_path / "few.csv"
+    few.write_text("Hs,Tp,occurrences\n2.5,10.5,50\n6.5,12.5,15\n")
+    path = _case_with_loads(tmp_path, "section_modulus_m3 = 30.0\nscf = 1.2")
+    assert resolve(path).key() == case.key()
+    life = {}
+    for name, argv in (("case", ["--case", path]),
+                       ("option", ["--section-modulus", "25"]),
+                       ("override", ["--case", path, "--section-modulus", "25", "--scf", "1"])):
+        out = tmp_path / name
+        assert main(["fatigue", "--scatter", str(few), "--out", str(out)] + argv) == 0
+        text = capsys.readouterr().out
+        life[name] = list(csv.DictReader((out / "fatigue_life.csv").open()))
+        assert ("SCF 1.2" in text) == (name == "case")
+    assert {r["section_modulus_m3"] for r in life["case"]} == {"30.0"}
+    assert {r["scf"] for r in life["case"]} == {"1.2"}
+    for a, b, c in zip(life["case"], life["option"], life["override"]):
+        assert float(a["damage_dirlik"]) == pytest.approx(float(b["damage_dirlik"]), rel=1e-12)
+        assert float(c["damage_dirlik"]) == pytest.approx(float(b["damage_dirlik"]), rel=1e-12)
+    zs = [20.0 + k for k in range(len(case.x_sections))]
+    path = _case_with_loads(tmp_path, f"section_modulus_m3 = {zs}")
+    assert main(["fatigue", "--case", path, "--scatter", str(few), "--out",
+                 str(tmp_path / "list")]) == 0
+    capsys.readouterr()
+    rows = list(csv.DictReader((tmp_path / "list" / "fatigue_life.csv").open()))
+    assert [float(r["section_modulus_m3"]) for r in rows] == zs
+
+
+@pytest.mark.parametrize("loads, needle", [
+    ("section_modulus_m3 = -1.0", "loads.section_modulus_m3 = -1.0 must be > 0"),
+    ("section_modulus_m3 = 0", "loads.section_modulus_m3 = 0.0 must be > 0"),
+    ('section_modulus_m3 = "30"', "loads.section_modulus_m3 = '30' is a string; expected a "
+                                  "number (m3, every output section) or a list of 11 numbers"),
+    ("section_modulus_m3 = true", "loads.section_modulus_m3 = True is a boolean"),
+    ("section_modulus_m3 = [30.0, 30.0]", "loads.section_modulus_m3 = [30.0, 30.0] holds 2 "
+                                          "values for 11 output sections; allowed:"),
+    ("section_modulus_m3 = [30, 30, 30, 30, 30, -2, 30, 30, 30, 30, 30]",
+     "loads.section_modulus_m3[5] = -2.0 must be > 0"),
+    ('section_modulus_m3 = [30, 30, 30, 30, 30, "x", 30, 30, 30, 30, 30]',
+     "loads.section_modulus_m3[5] = 'x' is a string; expected a number in m3"),
+    ("section_modulus_m3 = 5e4", "loads.section_modulus_m3: 50000 m3 is above 1000 m3"),
+    ("section_modulus_m3 = nan", "loads.section_modulus_m3 = nan must be a finite number"),
+    ("scf = 0.0", "loads.scf = 0.0 must be > 0"),
+    ('scf = "high"', "loads.scf = 'high' is a string; expected a number"),
+    ('deflection = "relative"', "loads.deflection = 'relative'; allowed: 'elastic', 'total'"),
+    ("section_modulus = 30.0", "unknown key loads.section_modulus = 30.0; did you mean "
+                               "loads.section_modulus_m3?"),
+])
+def test_bad_case_loads_values_are_one_line_errors(tmp_path, capsys, loads, needle):
+    path = _case_with_loads(tmp_path, loads)
+    code = main(["fatigue", "--case", path, "--scatter", "standin-nns", "--out",
+                 str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err and "Traceback" not in err, err
+    assert err.strip().count("\n") == 0
+    assert not (tmp_path / "o").exists()
 
 
 @pytest.mark.parametrize("argv, needle", [

@@ -32,8 +32,9 @@ def add_design_options(p) -> None:
                    help="S-N curve: a shipped DNVGL-RP-C203 (2016) name (D-air, E-air, "
                         "D-seawater-cp, ...) or m1=..,log_a1=..,m2=..,log_a2=..,n_switch=.. "
                         "(MPa) or m=..,log_a=..")
-    p.add_argument("--scf", type=positive_float, default=1.0,
-                   help="stress concentration factor on M / Z")
+    p.add_argument("--scf", type=positive_float, default=None,
+                   help="stress concentration factor on M / Z (else the case's [loads] scf, "
+                        "else 1)")
 
 
 def _section(case, text) -> int:
@@ -268,6 +269,7 @@ def cmd_fatigue(args) -> int:
         raise ValueError("fatigue needs section moduli: give --section-modulus (m3) or the "
                          "case key [loads] section_modulus_m3")
     curve = fatigue.parse_curve(args.sn_curve)
+    scf = fatigue.stress_concentration(case, args.scf)
     years = _levels(args.years, "--years", 0, 1e4)[0]
     if not 0 < args.at_sea_fraction <= 1:
         raise ValueError(f"--at-sea-fraction {args.at_sea_fraction}: allowed (0, 1]")
@@ -278,7 +280,7 @@ def cmd_fatigue(args) -> int:
     journal = Journal(out / "fatigue.jsonl", resume=args.resume)
     mom = _cell_moments(args, case, cells, "M", secs, transfers, journal)
     life = years * long_term.SECONDS_PER_YEAR * args.at_sea_fraction
-    rows, totals = _fatigue_rows(case, cells, mom, Z, args.scf, curve, life, fatigue)
+    rows, totals = _fatigue_rows(case, cells, mom, Z, scf, curve, life, fatigue)
     report.write_table(out / "fatigue_cells.csv", rows, list(rows[0]))
     report.write_table(out / "fatigue_life.csv", totals, list(totals[0]))
     jm = case.midship_section
@@ -289,7 +291,7 @@ def cmd_fatigue(args) -> int:
                            f"{case.name}: midship fatigue damage share by cell (Dirlik, "
                            f"{curve.name})", out / "damage_heatmap.png")
     print(f"spectral fatigue over {len(cells)} cells ({case.name}, {args.structure}, "
-          f"{curve.describe()}, SCF {args.scf:g}), {years:g} years at sea fraction "
+          f"{curve.describe()}, SCF {scf:g}), {years:g} years at sea fraction "
           f"{args.at_sea_fraction:g}, in {time.perf_counter() - t0:.1f} s")
     print(f"{'x/L':>6} {'Z (m3)':>8} {'D narrow band':>14} {'D range count':>14} "
           f"{'D Dirlik':>10} {'life Dirlik (y)':>16}")
@@ -317,7 +319,8 @@ def _fatigue_rows(case, cells, mom, Z, scf, curve, life, fatigue):
                        **{f"damage_{n}_life": c["p"] * v * life for n, v in d.items()})
             rows.append(row)
             t = tot.setdefault(j, dict(x_section=x, x_over_L=x / case.length,
-                                       section_modulus_m3=float(Z[j]), sn_curve=curve.name,
+                                       section_modulus_m3=float(Z[j]), scf=scf,
+                                       sn_curve=curve.name,
                                        damage_narrow_band=0.0, damage_range_counting=0.0,
                                        damage_dirlik=0.0))
             for n in d:

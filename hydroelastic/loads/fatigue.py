@@ -36,9 +36,13 @@ from pathlib import Path
 import numpy as np
 from scipy import integrate, special
 
+from ..case_checks import MAX_SECTION_MODULUS_M3
+
 LOG = logging.getLogger(__name__)
 
 DATA = Path(__file__).parent / "data"
+#: m3: above it a value is not a ship's section modulus (a unit mistake)
+MAX_SECTION_MODULUS = MAX_SECTION_MODULUS_M3
 SN_FILE = DATA / "sn_curves_dnv_rp_c203_2016.csv"
 
 
@@ -269,8 +273,9 @@ def spectral_damage(m: dict, duration: float, curve: SNCurve) -> dict:
 def section_moduli(case, option=None, n_sections: int | None = None):
     """Section moduli (m3) per output section, from ``--section-modulus`` (one number for
     every section, or a comma list with one per output section, in the order of
-    ``case.x_sections``), else the case key ``[loads] section_modulus_m3`` (same forms)
-    read from ``case.extra``; None if neither is given."""
+    ``case.x_sections``), else the case key ``[loads] section_modulus_m3`` (a number or
+    a list of one per output section, checked by the case loader) read from
+    ``case.extra``; None if neither is given."""
     n = len(case.x_sections) if n_sections is None else n_sections
     where = "--section-modulus"
     value = option
@@ -296,7 +301,21 @@ def section_moduli(case, option=None, n_sections: int | None = None):
     if bad:
         raise ValueError(f"{where} {value!r}: section modulus {bad[0]} m3 must be a finite "
                          f"number > 0")
-    if any(v > 1e3 for v in vals):
+    if any(v > MAX_SECTION_MODULUS for v in vals):
         raise ValueError(f"{where} {value!r}: a section modulus above 1000 m3 is not a ship's "
                          f"(units are m3; a 300 m ship has ~20-60 m3)")
     return np.array(vals * n if len(vals) == 1 else vals, float)
+
+
+def stress_concentration(case, option=None) -> float:
+    """The stress concentration factor on M / Z: ``--scf`` if given, else the case key
+    ``[loads] scf`` (checked by the case loader), else 1."""
+    where, value = "--scf", option
+    if value is None:
+        where = "[loads] scf"
+        value = (getattr(case, "extra", None) or {}).get("loads", {}).get("scf", 1.0)
+    value = float(value)
+    if not (value > 0 and math.isfinite(value)):
+        raise ValueError(f"{where} = {value} must be a finite number > 0 (stress "
+                         f"concentration factor)")
+    return value

@@ -1,7 +1,8 @@
 """Design values of one finished sea state: time domain beside frequency domain.
 
-:func:`analyse_record` turns one co-simulation record (VBM and VSF at every output
-section) into the rows of ``short_term.csv`` (:data:`SHORT_TERM_COLUMNS`) and, with
+:func:`analyse_record` turns one co-simulation record (VBM, VSF and the vertical
+deflection at every output section) into the rows of ``short_term.csv``
+(:data:`SHORT_TERM_COLUMNS`) and, with
 section moduli, of ``fatigue.csv`` (:data:`FATIGUE_COLUMNS`); :func:`write_state`
 writes them per sea state (``loads_<name>.csv``, ``loads_<name>.nc`` with the
 response spectra) and the midship figures.  Columns and units: docs/design-loads.md.
@@ -57,15 +58,29 @@ def _td_row(st):
     return out
 
 
+def record_series(rec: dict, case, deflection: str = "elastic") -> dict:
+    """The series of a record per quantity, (n_t, n_sections): ``M``, ``V`` and, when the
+    record has the deflection (``w_all``, ``heave``, ``pitch``), ``w`` as
+    :func:`hydroelastic.loads.deflection.girder_deflection` of kind ``deflection``."""
+    from .deflection import girder_deflection
+    out = {"M": np.asarray(rec["M_all"]), "V": np.asarray(rec["V_all"])}
+    if rec.get("w_all") is not None:
+        out["w"] = girder_deflection(rec["w_all"], rec["heave"], rec["pitch"], case,
+                                     deflection)
+    return out
+
+
 def analyse_record(rec: dict, transfer, case, *, split_fraction=short_term.SPLIT_FRACTION,
                    moduli=None, curve=None, scf: float = 1.0) -> dict:
     """Short-term (and fatigue) rows of one record.
 
     ``rec`` holds the sea state (``Hs``, ``Tp``, ``gamma``, ``spectrum``, ``seed``,
     ``name``, ``group``), ``dt``, ``t_stats_start``, ``time`` and the series
-    ``M_all``, ``V_all`` (n_t, n_sections).  Returns ``short_term`` and ``fatigue``
-    row lists, the ``spectra`` (:class:`spectral.StateSpectra`) and the midship
-    ``peaks`` for the figures.
+    ``M_all``, ``V_all`` (n_t, n_sections) and, for the deflection rows, ``w_all``,
+    ``heave``, ``pitch`` (:func:`record_series`; the deflection of the kind of
+    ``transfer.deflection``).  Returns ``short_term`` and ``fatigue`` row lists, the
+    ``spectra`` (:class:`spectral.StateSpectra`) and the midship ``peaks`` for the
+    figures.
     """
     t = np.asarray(rec["time"])
     sel = t >= rec["t_stats_start"] - 1e-9
@@ -78,9 +93,10 @@ def analyse_record(rec: dict, transfer, case, *, split_fraction=short_term.SPLIT
     base = dict(name=rec["name"], group=rec.get("group", rec["name"]), seed=rec["seed"],
                 duration_stats_s=duration, split_omega=split)
     rows, frows, peaks = [], [], {}
-    arrays = {q: ([], []) for q in ("M", "V")}
-    for q, key in (("M", "M_all"), ("V", "V_all")):
-        Y = np.asarray(rec[key])[sel]
+    series = record_series(rec, case, getattr(transfer, "deflection", "elastic"))
+    arrays = {q: ([], []) for q in series}
+    for q, Y in series.items():
+        Y = Y[sel]
         for j, x in enumerate(xs):
             fd = _fd_row(sp, q, j)
             st = short_term.record_statistics(Y[:, j], dt, split, sigma_fd=fd["fd_std"])
@@ -129,6 +145,27 @@ def _fatigue_row(base, m, dt, sp, j, x, case, Z, scf, curve, duration, split):
                 damage_rainflow_per_year=d_rf / duration * 365.25 * 86400)
 
 
+def column_unit(column: str, unit: str) -> str:
+    """The unit of a :data:`SHORT_TERM_COLUMNS` column of a quantity in ``unit``."""
+    if column in ("fd_m0",):
+        return f"{unit}2"
+    if column == "fd_m2":
+        return f"{unit}2 rad2/s2"
+    if column == "fd_m4":
+        return f"{unit}2 rad4/s4"
+    if column.endswith("_hz"):
+        return "Hz"
+    if column in ("duration_stats_s",):
+        return "s"
+    if column == "split_omega":
+        return "rad/s"
+    if ("shape" in column or "ks_p" in column or column.startswith(("td_n_", "fd_alpha2",
+                                                                    "fd_eps")) or
+            column == "seed"):
+        return "1"
+    return unit
+
+
 def _fmt(v):
     if isinstance(v, (float, np.floating)):
         return repr(float(v))
@@ -167,8 +204,11 @@ def write_state(result: dict, rec: dict, out_dir, case, figures: bool = True) ->
                                                      "x_section", "x_over_L")]
     for q in sp.S:
         rows = [r for r in result["short_term"] if r["quantity"] == q]
+        if not rows:                  # a record without the deflection (resumed, older)
+            continue
         for c in num:
-            data[f"{q}_{c}"] = ("x_section", np.array([float(r[c]) for r in rows]))
+            data[f"{q}_{c}"] = ("x_section", np.array([float(r[c]) for r in rows]),
+                                {"unit": column_unit(c, spectral.UNITS[q])})
     for q, (pk, tr) in result.get("cycles", {}).items():
         data[f"{q}_peaks"] = ((f"{q}_peak", "x_section"), _padded(pk), {
             "unit": spectral.UNITS[q], "description": "cycle maxima (largest value between "

@@ -43,9 +43,11 @@ LOG = logging.getLogger(__name__)
 
 #: the Hydro FMU's wave components lie in [0.5, 3] omega_p (fmus.hydro.waves.irregular_wave)
 COMPONENT_RANGE = (0.5, 3.0)
-#: the quantities of a transfer function: VBM (N.m) and VSF (N) per m of wave amplitude
-QUANTITIES = ("M", "V")
-UNITS = {"M": "N.m", "V": "N"}
+#: the quantities of a transfer function, per m of wave amplitude: VBM (N.m), VSF (N) and
+#: the vertical deflection w (m; the hull girder's elastic deflection or the total,
+#: :mod:`hydroelastic.loads.deflection`)
+QUANTITIES = ("M", "V", "w")
+UNITS = {"M": "N.m", "V": "N", "w": "m"}
 
 _CACHE: dict = {}
 
@@ -59,11 +61,14 @@ class Transfer:
     omega : ndarray (n,)
         rad/s, the grid the frequency-domain reference was evaluated on.
     H : dict
-        ``H["M"]``, ``H["V"]``: complex (n, n_sections), N.m/m and N/m.
+        ``H["M"]``, ``H["V"]``, ``H["w"]``: complex (n, n_sections), N.m/m, N/m and m/m.
     x_sections : ndarray
         m.
     two_node_omega : float
         First elastic wet natural frequency (rad/s) of the structure (with A_inf).
+    deflection : str
+        What ``H["w"]`` is: ``elastic`` or ``total``
+        (:func:`hydroelastic.loads.deflection.deflection_kind`).
     """
 
     omega: np.ndarray
@@ -72,6 +77,7 @@ class Transfer:
     two_node_omega: float
     structure: str = ""
     heading: float = math.pi
+    deflection: str = "elastic"
     _splines: dict = field(default_factory=dict, repr=False)
 
     def at(self, quantity: str, omega) -> np.ndarray:
@@ -119,15 +125,21 @@ def frequency_grid(om_lo: float, om_hi: float, resonances=(), step: float = 0.02
 
 def transfer_functions(case, structure: str, database, heading: float = math.pi,
                        omegas=None, omega_range=None) -> Transfer:
-    """The section-load transfer functions of a case and structure (cached per process).
+    """The section-load and deflection transfer functions of a case and structure (cached
+    per process).
 
     Evaluated with :func:`hydroelastic.frequency_domain.response` (unit amplitude) on
     :func:`frequency_grid` over the database's frequency range (or ``omega_range``
     within it: the sea states' component ranges), refined around the wet elastic
-    natural frequencies, unless ``omegas`` is given.
+    natural frequencies, unless ``omegas`` is given.  ``H["w"]``: the response's
+    interface displacement through the basis (:func:`hydroelastic.results.deflection`),
+    elastic or total after the case's ``[loads] deflection``
+    (:mod:`hydroelastic.loads.deflection`).
     """
     from ..frequency_domain import response
+    from ..results import deflection as dof_deflection
     from ..structure import structure_from_case
+    from .deflection import deflection_kind, girder_deflection
     om_db = database["omega"].values
     lo, hi = float(om_db.min()), float(om_db.max())
     if omega_range is not None:
@@ -135,8 +147,10 @@ def transfer_functions(case, structure: str, database, heading: float = math.pi,
         if not hi > lo:
             raise ValueError(f"omega_range {omega_range} rad/s lies outside the database's "
                              f"{om_db.min():.4g}-{om_db.max():.4g} rad/s")
+    kind = deflection_kind(case)
     key = (case.key(), structure, round(float(heading), 9),
-           None if omegas is None else tuple(np.round(omegas, 9)), round(lo, 9), round(hi, 9))
+           None if omegas is None else tuple(np.round(omegas, 9)), round(lo, 9), round(hi, 9),
+           kind)
     if key in _CACHE:
         return _CACHE[key]
     A_inf = database["added_mass_inf"].transpose("influenced_dof", "radiating_dof").values
@@ -148,10 +162,12 @@ def transfer_functions(case, structure: str, database, heading: float = math.pi,
         omegas = frequency_grid(lo, hi, wet)
     r = response(case, structure, database, omegas, heading=heading, amplitude=1.0,
                  structure_model=model)
+    w = girder_deflection(dof_deflection(r["w"].values, case, model.basis.kind),
+                          r["heave"].values, r["pitch"].values, case, kind)
     tr = Transfer(omega=np.asarray(omegas, float),
-                  H={"M": r["bending_moment"].values, "V": r["shear_force"].values},
+                  H={"M": r["bending_moment"].values, "V": r["shear_force"].values, "w": w},
                   x_sections=r["x_section"].values, two_node_omega=w2, structure=structure,
-                  heading=float(heading))
+                  heading=float(heading), deflection=kind)
     LOG.info("transfer functions of %s/%s on %d frequencies; 2-node wet frequency %.4g rad/s",
              case.name, structure, len(omegas), w2)
     _CACHE[key] = tr

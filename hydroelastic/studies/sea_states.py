@@ -9,10 +9,11 @@ into the Tp of the spectrum, :func:`hydroelastic.loads.scatter.tz_over_tp`),
 irregular-sea co-simulation (the Hydro FMU's ``wave_kind`` 1 or 2) with a fixed step
 ``Tp / 50`` (or ``dt``), ramp ``2 Tp``; statistics over ``t >= 2 ramp``: the midship VBM
 standard deviation, maximum, minimum, largest magnitude, and the series themselves
-(VBM and VSF at every output section; CSV and NetCDF, with the midship turning
-points, the input of a rainflow count).  With ``analysis`` every record also gets the
-design values of :mod:`hydroelastic.loads` (time domain beside frequency domain,
-fatigue with section moduli; docs/design-loads.md).  The sea states run on the one
+(VBM, VSF and the vertical deflection at every output section, heave and pitch; CSV
+and NetCDF, with the midship turning points, the input of a rainflow count).  With
+``analysis`` every record also gets the design values of :mod:`hydroelastic.loads`
+(time domain beside frequency domain, fatigue with section moduli;
+docs/design-loads.md).  The sea states run on the one
 pool (:func:`hydroelastic.studies.pool.run_jobs`).
 """
 from __future__ import annotations
@@ -29,6 +30,7 @@ from orchestrator.master import run as run_master
 
 from ..case import resolve
 from ..coupling import coupled_system
+from ..results import recorded_deflection
 
 from .journal import Journal, point_key
 from .pool import run_jobs
@@ -189,8 +191,11 @@ def _sea_state_job(job):
               gamma=s["gamma"], seed=int(s["seed"]), wave_duration=n * h,
               wave_heading=math.radians(s["heading_deg"]), ramp_time=ramp,
               radiation_model=RADIATION[radiation])
+    n_dof = int(p.database.sizes["radiating_dof"])
     record = ([f"structure.M[{k + 1}]" for k in range(len(xs))]
-              + [f"structure.V[{k + 1}]" for k in range(len(xs))] + ["hydro.eta"])
+              + [f"structure.V[{k + 1}]" for k in range(len(xs))] + ["hydro.eta"]
+              + [f"structure.w[{i + 1}]" for i in range(n_dof)]
+              + ["structure.q[1]", "structure.q[2]"])
     system = coupled_system(p.structure_fmu, p.hydro_fmu, step_size=h, stop_time=n * h,
                             hydro_parameters=hp, record=record,
                             name=f"{case.name}_{structure}_{s['name']}")
@@ -198,6 +203,7 @@ def _sea_state_job(job):
     t = ds["time"].values
     M_all = np.stack([ds[f"structure.M[{k + 1}]"].values for k in range(len(xs))], axis=1)
     V_all = np.stack([ds[f"structure.V[{k + 1}]"].values for k in range(len(xs))], axis=1)
+    w_all = recorded_deflection(ds, case, p.basis)
     M = M_all[:, j]
     sel = t >= 2 * ramp
     Ms = M[sel]
@@ -206,7 +212,8 @@ def _sea_state_job(job):
                 std_M=float(np.std(Ms)), max_M=float(np.max(Ms)),
                 min_M=float(np.min(Ms)), max_abs_M=float(np.max(np.abs(Ms))),
                 n_samples=int(Ms.size), time=t, M=M, eta=ds["hydro.eta"].values,
-                M_all=M_all, V_all=V_all, seconds=time.perf_counter() - t0)
+                M_all=M_all, V_all=V_all, w_all=w_all, heave=ds["structure.q[1]"].values,
+                pitch=ds["structure.q[2]"].values, seconds=time.perf_counter() - t0)
 
 
 SUMMARY_COLUMNS = ("name", "Hs", "Tp", "heading_deg", "duration_s", "gamma", "spectrum", "seed",
@@ -214,30 +221,33 @@ SUMMARY_COLUMNS = ("name", "Hs", "Tp", "heading_deg", "duration_s", "gamma", "sp
                    "max_M", "min_M", "max_abs_M")
 
 
-SERIES = ("time", "M", "eta", "M_all", "V_all")
+SERIES = ("time", "M", "eta", "M_all", "V_all", "w_all", "heave", "pitch")
 
 
 def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: int = 2,
                scheduler=None, radiation: str = "convolution", build_dir=None,
                out_dir=None, progress=None, resume: bool = False, analysis: bool = True,
-               section_modulus=None, sn_curve: str = "D-air", scf: float = 1.0,
+               section_modulus=None, sn_curve: str = "D-air", scf: float | None = None,
                split_fraction: float | None = None, figures: bool = True) -> list[dict]:
     """Run the sea states of a scatter (a CSV path or a list of dicts).
 
     Returns one dict per record (the summary columns plus the series ``time``,
-    ``M`` (midship), ``eta``, ``M_all`` and ``V_all`` (every section), and with
-    ``analysis`` its ``short_term`` and ``fatigue`` rows).  With ``out_dir`` each
-    record's ``vbm_<name>.csv`` (time, eta, midship M), ``vbm_<name>.nc`` (every
-    section's M and V, the midship turning points, the statistics as attributes) and,
+    ``M`` (midship), ``eta``, ``M_all``, ``V_all`` and ``w_all`` (every section; w the
+    total deflection :func:`hydroelastic.results.recorded_deflection`), ``heave`` and
+    ``pitch``, and with ``analysis`` its ``short_term`` and ``fatigue`` rows).  With
+    ``out_dir`` each record's ``vbm_<name>.csv`` (time, eta, midship M),
+    ``vbm_<name>.nc`` (every section's M, V and w, heave, pitch, the midship turning
+    points, the statistics as attributes) and,
     with ``analysis``, ``loads_<name>.csv`` / ``.nc`` (+ ``fatigue_<name>.csv``, the
     figures) are written as soon as it finishes, its summary goes to the journal
     ``sea_states.jsonl``; ``sea_states.csv``, ``short_term.csv`` (and
     ``short_term_seeds.csv``, ``fatigue.csv``) are written at the end.  ``resume``
     skips the records already in the journal (their series are read back from their
     ``.nc`` and analysed again, so changed fatigue options apply).  Section moduli
-    (``section_modulus``: :func:`hydroelastic.loads.fatigue.section_moduli`) switch on
-    the fatigue rows with the S-N curve ``sn_curve`` and the stress concentration
-    factor ``scf``.
+    (``section_modulus``: :func:`hydroelastic.loads.fatigue.section_moduli`, else the
+    case's ``[loads] section_modulus_m3``) switch on the fatigue rows with the S-N curve
+    ``sn_curve`` and the stress concentration factor ``scf`` (None: the case's
+    ``[loads] scf``, else 1).
     """
     if radiation not in RADIATION:
         raise ValueError(f"radiation = {radiation!r}; allowed: convolution, state-space")
@@ -284,9 +294,7 @@ def _analysis_context(case, structure, states, database, section_modulus, sn_cur
     from ..loads import fatigue, short_term, spectral
     moduli = fatigue.section_moduli(case, section_modulus)
     curve = fatigue.parse_curve(sn_curve)
-    if not (scf > 0 and math.isfinite(scf)):
-        raise ValueError(f"--scf = {scf} must be a finite number > 0 (stress concentration "
-                         f"factor)")
+    scf = fatigue.stress_concentration(case, scf)
     frac = short_term.SPLIT_FRACTION if split_fraction is None else float(split_fraction)
     if not 0.2 <= frac <= 1.0:
         raise ValueError(f"--split-fraction = {frac}: allowed 0.2-1.0 (x the 2-node wet "
@@ -368,6 +376,14 @@ def write_series(r, out_dir) -> Path:
             "unit": "N.m", "description": "vertical bending moment, positive sagging"})
         data["V"] = (("time", "x_section"), r["V_all"], {
             "unit": "N", "description": "vertical shear force dM/dx"})
+        if "w_all" in r:
+            data["w"] = (("time", "x_section"), r["w_all"], {
+                "unit": "m", "description": "vertical deflection of the beam axis (up +, "
+                                            "rigid motion included)"})
+            data["heave"] = ("time", r["heave"], {"unit": "m", "description": "heave at "
+                                                                              "x_G (up +)"})
+            data["pitch"] = ("time", r["pitch"], {"unit": "rad", "description": "pitch (bow "
+                                                                                "up +)"})
         coords["x_section"] = ("x_section", np.arange(r["M_all"].shape[1]),
                                {"description": "index of the case's output section"})
     ds = xr.Dataset(data, coords=coords, attrs=attrs)
@@ -384,6 +400,9 @@ def read_series(r, out_dir) -> dict:
                    eta=ds["eta"].values.copy())
         if "M" in ds:
             out.update(M_all=ds["M"].values.copy(), V_all=ds["V"].values.copy())
+        if "w" in ds:          # files of the versions before the deflection have none
+            out.update(w_all=ds["w"].values.copy(), heave=ds["heave"].values.copy(),
+                       pitch=ds["pitch"].values.copy())
         return out
 
 

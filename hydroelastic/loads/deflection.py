@@ -1,0 +1,85 @@
+"""The vertical deflection of the design-load statistics, at every output section.
+
+The displacement of the beam axis at the sections, w(x) = sum_i phi_i(x) w_i, comes
+from the interface dofs through the basis (:func:`hydroelastic.results.deflection`, the
+one place that maps dofs to w(x): :func:`hydroelastic.results.recorded_deflection` of
+a co-simulation record, the frequency-domain amplitudes of
+:func:`hydroelastic.frequency_domain.response` alike).  The statistics then use, after
+the case key ``[loads] deflection``:
+
+- ``elastic`` (the default, for a ship): the hull girder's own deflection
+
+      w_el(x) = w(x) - heave - pitch (x - x_G),
+
+  the displacement minus the rigid-body line of the mass-orthogonal rigid motion
+  (heave at the centre of gravity x_G and pitch, bow up +: the structures' outputs
+  ``q[1]``, ``q[2]`` and the response's ``heave``, ``pitch``).  In the modal basis it
+  is exactly the sum of the elastic modes.  Positive up: a positive midship value is
+  a hogging deflection (midship up against the ends), a negative one sagging.  The
+  deflection relative to the chord through the ends (the classical hog/sag
+  deflection) is w_el(x) minus the straight line through w_el(x_aft), w_el(x_fore);
+  it is not output;
+- ``total``: w(x) itself, rigid motion included (a VLFS, whose rigid and elastic
+  motion are one response: the vertical motion that matters is the total).
+
+Units m (per m of wave amplitude in the transfer functions).
+"""
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from ..case_checks import DEFLECTIONS
+
+LOG = logging.getLogger(__name__)
+
+_RIGID: dict = {}
+
+
+def deflection_kind(case) -> str:
+    """``elastic`` or ``total``: the case key ``[loads] deflection`` (default elastic)."""
+    kind = (getattr(case, "extra", None) or {}).get("loads", {}).get("deflection", "elastic")
+    if kind not in DEFLECTIONS:
+        raise ValueError(f"[loads] deflection = {kind!r}; allowed: {', '.join(DEFLECTIONS)}")
+    return kind
+
+
+def rigid_line(case) -> np.ndarray:
+    """The rigid-body fields at the output sections, (2, n_sections): 1 (heave) and
+    x - x_G (pitch), x_G the centre of gravity of the case's beam (cached per case)."""
+    key = case.key()
+    if key not in _RIGID:
+        from ..structure import beam_from_case
+        xs = np.asarray(case.x_sections, float)
+        _RIGID[key] = np.vstack([np.ones_like(xs), xs - beam_from_case(case).x_g()])
+    return _RIGID[key]
+
+
+def girder_deflection(w_sections, heave, pitch, case, kind: str = "elastic") -> np.ndarray:
+    """The deflection of the statistics at the output sections.
+
+    Parameters
+    ----------
+    w_sections : array (..., n_sections)
+        Vertical displacement of the beam axis at the output sections (m), rigid motion
+        included: :func:`hydroelastic.results.recorded_deflection` of a record (real,
+        (n_t, n_sections)) or :func:`hydroelastic.results.deflection` of
+        frequency-domain amplitudes (complex, (n_omega, n_sections)).
+    heave, pitch : array (...)
+        Heave at x_G (m) and pitch (rad) of the same samples or frequencies.
+    kind : {"elastic", "total"}
+        See the module docstring.
+
+    Returns
+    -------
+    ndarray (..., n_sections)
+        m.
+    """
+    if kind not in DEFLECTIONS:
+        raise ValueError(f"deflection = {kind!r}; allowed: {', '.join(DEFLECTIONS)}")
+    w = np.asarray(w_sections)
+    if kind == "total":
+        return w
+    R = rigid_line(case)
+    return w - np.asarray(heave)[..., None] * R[0] - np.asarray(pitch)[..., None] * R[1]
