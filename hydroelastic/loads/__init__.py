@@ -2,6 +2,8 @@
 
 - :mod:`.spectral`: transfer functions, response spectra |H|^2 S, moments, bandwidth,
   Rayleigh MPM, the statistical uncertainty of a time-domain std;
+- :mod:`.deflection`: the vertical deflection of the statistics (the hull girder's
+  elastic deflection, or the total for a VLFS);
 - :mod:`.short_term`: time-domain statistics of a record (hog / sag maxima, cycle
   peaks, Weibull fits, MPM, up-crossing rate, wave-frequency / springing split);
 - :mod:`.long_term`: long-term exceedance over a scatter diagram, return values,
