@@ -200,7 +200,9 @@ def _coords(case, ds, x_deflection):
 def run_dataset(case, ds, prepared, system=None, run=None, status="completed",
                 x_deflection=None) -> xr.Dataset:
     """The self-describing Dataset of a regular-wave run (``run``: a WaveRun for the steady
-    amplitudes and the FD reference; without it the time series only).
+    amplitudes and the FD reference; without it the time series only).  A run without
+    amplitudes (a record too short for the fit: ``run.no_amplitudes``) gives the time
+    series with the attribute ``no_amplitudes`` (the reason) in place of ``settled``.
 
     ``deflection(time, x_deflection)`` is at ``x_deflection`` (m; default the run's, else
     the output sections), the section loads at the output sections ``x``."""
@@ -240,8 +242,11 @@ def run_dataset(case, ds, prepared, system=None, run=None, status="completed",
                            f"structure)", status=status)
     if run is not None:
         out.attrs.update(lambda_over_L=float(run.lambda_over_L), omega=float(run.omega),
-                         wave_amplitude=float(case.wave_amplitude),
-                         settled=int(bool(run.settled)))
+                         wave_amplitude=float(case.wave_amplitude))
+        if getattr(run, "no_amplitudes", ""):
+            out.attrs["no_amplitudes"] = str(run.no_amplitudes)
+        else:
+            out.attrs["settled"] = int(bool(run.settled))
     return out
 
 

@@ -50,6 +50,8 @@ def _scatter(tmp_path, body):
     (["run", "--dt", "nan"], "--dt: nan must be a finite number > 0"),
     (["run", "--dt", "abc"], "--dt: 'abc' is not a number"),
     (["run", "--t-end", "-5"], "--t-end: -5 must be"),
+    (["run", "--t-end", "nan"], "--t-end: nan must be a finite number > 0"),
+    (["run", "--t-end", "inf"], "--t-end: inf must be a finite number > 0"),
     (["run", "--lambda-over-L", "0"], "--lambda-over-L: 0 must be"),
     (["run", "--scheme", "bogus"], "invalid choice: 'bogus'"),
     (["run", "--structure", "beam"], "invalid choice: 'beam'"),
@@ -130,7 +132,6 @@ def test_case_that_is_a_folder_or_missing(capsys, tmp_path):
 @pytest.mark.parametrize("argv, needle", [
     (["run", "--structure", "modal", "--dt", "20"], "at least 8 are needed"),
     (["run", "--structure", "modal", "--dt", "2"], "at least 8 are needed"),
-    (["run", "--structure", "modal", "--t-end", "30"], "cannot give a steady amplitude"),
     (["run", "--structure", "modal", "--t-end", "1e9"], "more than the 5e+06 one run may take"),
     (["rao", "--structure", "modal", "--dt", "10", "--lambda-over-L", "0.5,1"],
      "at least 8 are needed"),
@@ -139,6 +140,75 @@ def test_case_that_is_a_folder_or_missing(capsys, tmp_path):
 def test_steps_and_records_are_checked_before_the_run(capsys, tmp_path, argv, needle):
     _check(argv + ["--out", str(tmp_path / "o")], capsys, 2, needle)
     assert not list((tmp_path / "o").glob("*.nc"))        # refused before any run
+
+
+def test_a_record_too_short_for_the_fit_is_written_without_amplitudes(capsys, tmp_path):
+    """``run --t-end`` below the ramp and two fit windows: the record (NetCDF + CSV) and
+    the time-signal figures, no amplitude files, one line saying why, exit 0."""
+    import math
+
+    import xarray as xr
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "amplitudes.csv").write_text("earlier\n")
+    t_end, dt = 30.0, 0.7
+    code, text, err = _main(["run", "--structure", "modal", "--t-end", str(t_end), "--dt",
+                             str(dt), "--out", str(out)], capsys)
+    assert code == 0, err[-1500:]
+    assert "Traceback" not in err + text
+    line = [ln for ln in text.splitlines() if ln.startswith("no amplitudes")]
+    assert line == ["no amplitudes: the record holds 2.21 wave periods (30 s); the "
+                    "steady-amplitude fit needs the 3-period start ramp plus two 4-period "
+                    "windows = 11 periods, i.e. --t-end >= 149.1 s"], text
+    assert "from an earlier run" in text
+    assert (out / "amplitudes.csv").read_text() == "earlier\n"      # not touched
+    with xr.open_dataset(out / "paper_barge_modal_lol1.000.nc") as ds:
+        assert ds.sizes["time"] == math.ceil(t_end / dt) + 1
+        assert ds["bending_moment"].dims == ("time", "x")
+        assert "bending_moment_amplitude" not in ds and "settled" not in ds.attrs
+        assert ds.attrs["no_amplitudes"] == line[0][len("no amplitudes: "):]
+        assert ds.attrs["status"] == "completed"
+    rows = (out / "paper_barge_modal_lol1.000.csv").read_text().splitlines()
+    assert len(rows) == math.ceil(t_end / dt) + 2 and rows[0].startswith("time [s]")
+    for name in ("fig6_vbm_time.png", "fig9_vsf_time.png"):
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and data.endswith(b"IEND\xaeB`\x82"), name
+    for name in ("harmonics.csv", "fig7_vbm_along.png", "fig10_vsf_along.png",
+                 "deflection_along.png"):
+        assert not (out / name).exists(), name
+    assert not list(out.glob("*.tmp*"))
+
+
+def test_the_bound_a_short_record_names_is_enough():
+    """The --t-end the reason names (rounded up) passes the check; 0.1 % less does not."""
+    import math
+
+    from hydroelastic.studies.checks import check_record, short_record
+    omega = 0.46375258650641266                      # paper_barge, lambda/L = 1
+    reason = short_record(omega, 2.0, 3, 4)
+    bound = float(reason.rsplit(">= ", 1)[1].split()[0])
+    assert short_record(omega, bound * omega / (2 * math.pi), 3, 4) is None
+    assert short_record(omega, 0.999 * bound * omega / (2 * math.pi), 3, 4) is not None
+    assert check_record(omega, 2.0, 3, 4, allow_short=True) == reason
+    with pytest.raises(ValueError, match="--t-end: cannot give a steady amplitude: the record"):
+        check_record(omega, 2.0, 3, 4)
+    for bad in (math.nan, math.inf, 0.0, -1.0):          # never allowed, short or not
+        with pytest.raises(ValueError, match="finite number > 0"):
+            check_record(omega, bad, 3, 4, allow_short=True)
+    with pytest.raises(ValueError, match="more than the 5e"):
+        check_record(omega, 1e9, 3, 4, dt=0.1, allow_short=True)
+
+
+def test_the_api_and_the_sweep_still_refuse_a_short_record(tmp_path):
+    """A sweep point or an API run without amplitudes is useless: refused before the run
+    unless ``allow_short=True`` (what ``hydroelastic run`` passes)."""
+    import hydroelastic
+    with pytest.raises(ValueError, match="cannot give a steady amplitude"):
+        hydroelastic.run("paper_barge", "modal", 1.0, periods=2, out_dir=tmp_path)
+    assert not list(tmp_path.glob("*.nc"))
+    from hydroelastic.studies.sweeps import rao_sweep
+    with pytest.raises(ValueError, match="cannot give a steady amplitude"):
+        rao_sweep("paper_barge", ["modal"], [1.0], periods=2)
 
 
 def test_a_coarse_step_warns_with_the_estimated_error(capsys, tmp_path, caplog):

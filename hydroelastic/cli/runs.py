@@ -18,18 +18,27 @@ from .sweeps import add_coarse, add_deflection_x, deflection_x
 EXTRAPOLATIONS = ["hold", "linear", "quadratic"]
 
 
-def _run_figures(case, runs, out, tag):
+def _run_figures(case, runs, out, tag, amplitudes: bool = True):
+    """The figures of a run: the time signals (figs. 6 and 9, the last four periods or
+    the whole record), and with ``amplitudes`` the distributions along the hull (figs. 7
+    and 10) and the deflection along the hull."""
     from .. import plots
     sc = case.scales()
     j, jq = case.midship_section, case.section_index(case.length / 4)
+    vbm_time = plots.time_signal_figure(
+        runs, f"structure.M[{j + 1}]", sc["M"], r"VBM / $\rho g A L^2 B$",
+        f"{case.name}: midship VBM, {tag}", out / "fig6_vbm_time.png")
+    vsf_time = plots.time_signal_figure(
+        runs, f"structure.V[{jq + 1}]", sc["V"], r"VSF / $\rho g A L B$",
+        f"{case.name}: VSF at x = L/4, {tag}", out / "fig9_vsf_time.png")
+    if not amplitudes:
+        return [vbm_time, vsf_time], j, jq
     files = [
-        plots.time_signal_figure(runs, f"structure.M[{j + 1}]", sc["M"], r"VBM / $\rho g A L^2 B$",
-                                 f"{case.name}: midship VBM, {tag}", out / "fig6_vbm_time.png"),
+        vbm_time,
         plots.distribution_figure(runs, "M", sc["M"], case.length, r"VBM / $\rho g A L^2 B$",
                                   f"{case.name}: VBM amplitude along the hull, {tag}",
                                   out / "fig7_vbm_along.png"),
-        plots.time_signal_figure(runs, f"structure.V[{jq + 1}]", sc["V"], r"VSF / $\rho g A L B$",
-                                 f"{case.name}: VSF at x = L/4, {tag}", out / "fig9_vsf_time.png"),
+        vsf_time,
         plots.distribution_figure(runs, "V", sc["V"], case.length, r"VSF / $\rho g A L B$",
                                   f"{case.name}: VSF amplitude along the hull, {tag}",
                                   out / "fig10_vsf_along.png")]
@@ -43,7 +52,11 @@ def _run_figures(case, runs, out, tag):
 
 
 def cmd_run(args) -> int:
-    """One regular-wave co-simulation: signals, distributions, CSV + NetCDF + PNG."""
+    """One regular-wave co-simulation: signals, distributions, CSV + NetCDF + PNG.
+
+    A ``--t-end`` too short for the steady-amplitude fit (but otherwise valid) still runs:
+    the record (NetCDF + CSV) and the time-signal figures are written, amplitudes.csv,
+    harmonics.csv and the amplitude figures are not, and one line says why."""
     from ..case import resolve, structures
     from ..schemes import scheme
     from ..studies.prepare import prepare
@@ -65,18 +78,18 @@ def cmd_run(args) -> int:
             r = wave_run(base, kind, args.lambda_over_L, dt=args.dt, prepared=p, out_dir=out,
                          progress=bar, scheme=scheme(args.scheme,
                                                      extrapolation=args.extrapolation),
-                         froude_krylov=fk, deflection_x=points, **amp, **periods)
+                         froude_krylov=fk, deflection_x=points, allow_short=True,
+                         **amp, **periods)
         finally:
             bar.close()
         runs.append(r)
+    if runs[0].no_amplitudes:             # the same record length for every structure
+        return _short_run(case, runs, out, args)
     from ..results import amplitude_rows
     write_csv(out / "amplitudes.csv", [row for r in runs for row in amplitude_rows(case, r)])
     write_csv(out / "harmonics.csv", [h for r in runs for h in r.harmonics])
     files, j, jq = _run_figures(case, runs, out, f"lambda/L = {args.lambda_over_L:g}")
-    print(f"{case.name}, lambda/L = {args.lambda_over_L:g}, omega = "
-          f"{runs[0].omega:.4f} rad/s, A = {case.wave_amplitude:.4g} m, dt = "
-          f"{runs[0].step_size:.4g} s, scheme {args.scheme}, Froude-Krylov "
-          f"{case.froude_krylov}")
+    _print_run_line(case, runs, args)
     print(f"{'structure':>9} {'M mid (N m)':>13} {'FD':>13} {'err':>9} {'V L/4 (N)':>12} "
           f"{'FD':>12} {'err':>9}")
     for r in runs:
@@ -91,6 +104,30 @@ def cmd_run(args) -> int:
     _print_harmonics(runs, j)
     print(f"wrote {out}/ (amplitudes.csv, harmonics.csv, NetCDF + CSV time series, "
           f"{', '.join(f.name for f in files)})")
+    return 0
+
+
+def _print_run_line(case, runs, args) -> None:
+    print(f"{case.name}, lambda/L = {args.lambda_over_L:g}, omega = "
+          f"{runs[0].omega:.4f} rad/s, A = {case.wave_amplitude:.4g} m, dt = "
+          f"{runs[0].step_size:.4g} s, scheme {args.scheme}, Froude-Krylov "
+          f"{case.froude_krylov}")
+
+
+def _short_run(case, runs, out, args) -> int:
+    """A run whose record is too short for the steady-amplitude fit: the time-signal
+    figures of the record, the run line and the reason there are no amplitudes."""
+    periods = float(runs[0].results["time"].values[-1]) * runs[0].omega / (2 * math.pi)
+    files, _, _ = _run_figures(case, runs, out, f"lambda/L = {args.lambda_over_L:g}, "
+                                                f"{periods:.3g}-period record, no amplitudes",
+                               amplitudes=False)
+    _print_run_line(case, runs, args)
+    print(f"no amplitudes: {runs[0].no_amplitudes}")
+    stale = [f for f in ("amplitudes.csv", "harmonics.csv") if (out / f).exists()]
+    print(f"wrote {out}/ (NetCDF + CSV time series, {', '.join(f.name for f in files)}; no "
+          f"amplitudes.csv, harmonics.csv or amplitude figures"
+          + (f"; the {' and '.join(stale)} there are from an earlier run" if stale else "")
+          + ")")
     return 0
 
 
@@ -223,7 +260,9 @@ def register(sub) -> None:
                    help="coupling scheme preset (hydroelastic.schemes)")
     s.add_argument("--extrapolation", choices=EXTRAPOLATIONS, default="linear")
     s.add_argument("--dt", type=positive_float, default=None, help="step (s), default T/50")
-    s.add_argument("--t-end", type=positive_float, default=None, help="run length (s), default 40 T")
+    s.add_argument("--t-end", type=positive_float, default=None,
+                   help="run length (s), default 40 T; shorter than the start ramp plus the "
+                        "two fit windows: the record and its time signals, no amplitudes")
     add_wave_options(s)
     add_coarse(s)
     add_deflection_x(s)

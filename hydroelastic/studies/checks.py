@@ -13,7 +13,9 @@ warning with the estimated error.  The numbers behind them are measured
   steps per period the wave itself is not resolved and the run is refused;
 - the steady amplitude is fitted over the last ``window`` periods and the settle
   test compares it with the ``window`` periods before: both windows must lie after
-  the start ramp;
+  the start ramp (:func:`short_record` gives the reason when they do not; a sweep
+  refuses such a record, ``hydroelastic run`` runs it and writes the record without
+  amplitudes);
 - modal truncation: the quasi-static and dynamic contribution of the modes the
   modal structure leaves out is estimated by the dry (hydrostatic foundation
   only) frequency response of the modal model against the FE model of the same
@@ -65,10 +67,42 @@ def check_step(omega: float, dt: float, scheme_name: str = "gauss-seidel",
     return n
 
 
+def short_record(omega: float, periods: float, ramp_periods: float, window: int,
+                 what: str = "--t-end") -> str | None:
+    """Why a record of ``periods`` wave periods is too short for the steady-amplitude fit,
+    or None when it is long enough.
+
+    The fit needs the ``ramp_periods`` start ramp and two ``window``-period windows after
+    it (the last one and the one the settle test compares it with).  The reason names the
+    periods the record holds, the periods the fit needs and the record length ``what``
+    must reach, in seconds (the one rule; :func:`check_record` raises it)."""
+    need = ramp_periods + 2 * window
+    if periods >= need * (1 - 1e-9):
+        return None
+    T = 2 * math.pi / omega
+    return (f"the record holds {periods:.3g} wave periods ({periods * T:.4g} s); the "
+            f"steady-amplitude fit needs the {ramp_periods:g}-period start ramp plus two "
+            f"{window}-period windows = {need:g} periods, i.e. {what} >= "
+            f"{_round_up(need * T):.4g} s")
+
+
+def _round_up(x: float, digits: int = 4) -> float:
+    """x rounded up to ``digits`` significant digits (a bound that, printed, still holds)."""
+    if not (x > 0 and math.isfinite(x)):
+        return x
+    e = 10.0 ** (math.floor(math.log10(x)) - digits + 1)
+    return math.ceil(x / e * (1 - 1e-12)) * e
+
+
 def check_record(omega: float, periods: float, ramp_periods: float, window: int,
-                 what: str = "--t-end", dt: float | None = None) -> None:
-    """The record must hold the start ramp and the two fit windows after it, in at most
-    :data:`MAX_STEPS` steps."""
+                 what: str = "--t-end", dt: float | None = None,
+                 allow_short: bool = False) -> str | None:
+    """The record must be a finite length > 0 of at most :data:`MAX_STEPS` steps, and hold
+    the start ramp and the two fit windows after it (:func:`short_record`).
+
+    With ``allow_short`` a record too short for the fit (but otherwise valid) is not
+    refused: the reason is returned instead (None when the record is long enough), for a
+    run that writes its record without steady amplitudes."""
     T = 2 * math.pi / omega
     if not (periods > 0 and math.isfinite(periods)):
         raise ValueError(f"{what}: the record length must be a finite number > 0")
@@ -77,14 +111,10 @@ def check_record(omega: float, periods: float, ramp_periods: float, window: int,
                          f"{periods * T / dt:.3g} steps, more than the {MAX_STEPS:.0e} one run "
                          f"may take (records of ~{MAX_STEPS * 47 * 8 / 1e9:.0f} GB); split it "
                          f"or use a longer step")
-    need = ramp_periods + 2 * window
-    if periods < need * (1 - 1e-9):
-        T = 2 * math.pi / omega
-        raise ValueError(
-            f"{what}: a record of {periods:.3g} wave periods ({periods * T:.4g} s) cannot give "
-            f"a steady amplitude: it needs the {ramp_periods:g}-period start ramp and two "
-            f"{window}-period fit windows after it, at least {need:g} periods "
-            f"({need * T:.4g} s)")
+    reason = short_record(omega, periods, ramp_periods, window)
+    if reason is not None and not allow_short:
+        raise ValueError(f"{what}: cannot give a steady amplitude: {reason}")
+    return reason
 
 
 def check_resolved_modes(model, omega: float, dt: float, where: str = "") -> None:
@@ -126,24 +156,33 @@ def wet_model(case, structure: str, database):
 
 
 def check_run(case, structure: str, database, omegas, dt, periods, scheme_name: str,
-              ramp_periods: float = 3, window: int = 4) -> None:
+              ramp_periods: float = 3, window: int = 4,
+              allow_short: bool = False) -> str | None:
     """Every check of a regular-wave run or sweep, before the first co-simulation:
     :func:`check_step` and :func:`check_record` at each wave frequency, the resolution of
-    the dynamically excited wet modes, and the modal truncation (modal structure)."""
+    the dynamically excited wet modes, and the modal truncation (modal structure).
+
+    Returns None, or with ``allow_short`` the reason the record is too short for the
+    steady-amplitude fit (:func:`short_record`; in wave periods, the same at every
+    frequency) instead of refusing it."""
     model = wet_model(case, structure, database)
     if len(np.atleast_1d(omegas)) > MAX_POINTS:
         raise ValueError(f"{len(np.atleast_1d(omegas))} wave frequencies in one sweep; at most "
                          f"{MAX_POINTS} (split the sweep)")
+    short = None
     for omega in np.atleast_1d(omegas):
         T = 2 * math.pi / float(omega)
         h = T / 50 if dt is None else float(dt)
         where = f"wave {float(omega):.4g} rad/s (T = {T:.4g} s): "
         check_step(float(omega), h, scheme_name, where)
-        check_record(float(omega), periods, ramp_periods, window,
-                     "--t-end" if dt is None else "--t-end / --dt", dt=h)
+        reason = check_record(float(omega), periods, ramp_periods, window,
+                              "--t-end" if dt is None else "--t-end / --dt", dt=h,
+                              allow_short=allow_short)
+        short = short or reason
         check_resolved_modes(model, float(omega), h, where)
     if structure == "modal":
         check_truncation(case, omegas)
+    return short
 
 
 def truncation_estimate(case, omega: float) -> float:

@@ -54,6 +54,7 @@ class WaveRun:
     wave_amplitude: float = math.nan   # A (m) of the run
     harmonics: list = field(default_factory=list)     # rows of harmonic_table
     x_deflection: tuple = ()           # x (m) of amplitudes["w"]: sections + requested points
+    no_amplitudes: str = ""            # why there are none (allow_short, a record too short)
 
     def error(self, name, j):
         return self.amplitudes[name][j] / self.reference[name][j] - 1
@@ -227,20 +228,28 @@ def reference_amplitudes(fd, case, basis: str, k: int = 0, x_deflection=None):
 def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PERIODS,
              scheme: Scheme | str | None = None, prepared=None, out_dir=None, progress=None,
              hydro_parameters=None, structure_parameters=None, amplitude=None,
-             steepness=None, froude_krylov=None, deflection_x=()) -> WaveRun:
+             steepness=None, froude_krylov=None, deflection_x=(),
+             allow_short: bool = False) -> WaveRun:
     """Regular head wave of length lambda_over_L * L, amplitude from the case (or
     ``amplitude`` m, or ``steepness`` H / lambda); ``froude_krylov`` as
     :func:`wave_system`.  The run's ``harmonics`` hold :func:`harmonic_table`; its
     deflection is at the output sections and at the points ``deflection_x`` (m, inside
-    the hull: :func:`hydroelastic.results.deflection_points`), ``run.x_deflection``."""
+    the hull: :func:`hydroelastic.results.deflection_points`), ``run.x_deflection``.
+
+    A record of ``periods`` too short for the steady-amplitude fit (the start ramp and
+    two fit windows, :func:`hydroelastic.studies.checks.short_record`) is refused with a
+    ValueError; with ``allow_short=True`` it runs and the WaveRun holds the record
+    (``results``, ``dataset``, written to ``out_dir``) but no ``amplitudes``,
+    ``reference``, ``phases`` or ``harmonics``; ``no_amplitudes`` says why and
+    ``settled`` is False."""
     from ..case import resolve
     xw = deflection_points(resolve(case), deflection_x)       # bad points fail first
     p = prepared or prepare(with_froude_krylov(case, froude_krylov), structure)
     omega = p.case.wave_frequency(lambda_over_L)
     A = wave_amplitude(p.case, lambda_over_L, amplitude, steepness)
     case = dataclasses.replace(p.case, wave_amplitude=A)     # the scales of this run
-    check_run(case, structure, p.database, [omega], dt, periods,
-              scheme_name(named_scheme(scheme)))
+    short = check_run(case, structure, p.database, [omega], dt, periods,
+                      scheme_name(named_scheme(scheme)), allow_short=allow_short)
     system, p, omega = wave_system(case, structure, lambda_over_L, dt=dt, periods=periods,
                                    scheme=scheme, prepared=p,
                                    hydro_parameters=hydro_parameters,
@@ -258,6 +267,15 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
                                   x_deflection=xw), out_dir, stem)
         raise
     xs = np.asarray(case.x_sections)
+    if short:                 # the record alone: too short for any steady amplitude
+        run = WaveRun(case.name, structure, lambda_over_L, omega, h, ds, xs, settled=False,
+                      wave_amplitude=A, x_deflection=xw, no_amplitudes=short)
+        run.dataset = run_dataset(case, ds, p, system, run)
+        if out_dir is not None:
+            write_run(run.dataset, out_dir, stem)
+        LOG.info("%s %s lambda/L %.3f: no steady amplitudes: %s", case.name, structure,
+                 lambda_over_L, short)
+        return run
     amplitudes, phases, settled = steady_amplitudes(ds, case, p.basis, omega, xw)
     fd = response(case, structure, p.database, [omega])
     reference, reference_phases = reference_amplitudes(fd, case, p.basis, x_deflection=xw)
