@@ -54,7 +54,8 @@ SHARED_HELP = {
 }
 #: one or two examples per command, shown at the end of its --help
 EXAMPLES = {
-    "demo": "hydroelastic demo\n  hydroelastic demo --case issc_6750teu --lambdas 0.5:2:7",
+    "demo": "hydroelastic demo\n  hydroelastic demo --case issc_6750teu --lambdas 0.5:2:7\n"
+            "  hydroelastic demo --case vlfs_plate --lambdas 0.2:1.0:5",
     "run": "hydroelastic run --structure modal --lambda-over-L 1.0\n"
            "  hydroelastic run --case my_ship.toml --scheme iterative --dt 0.1 --out results/r1",
     "rao": "hydroelastic rao --structure both --lambda-over-L 0.3:3.0:28\n"
