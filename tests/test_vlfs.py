@@ -315,3 +315,19 @@ def test_panel_convergence_subset(case):
     B = r.radiation_dampings["heave"]
     assert B == pytest.approx(1.594e8, rel=2e-3)
     assert abs(B / 1.634e8 - 1) < 0.03
+
+
+def test_a_state_space_realisation_that_misses_the_irf_is_refused(case):
+    """The plate's state-space realisation misses its IRF by ~100 % (the build warns): the
+    Hydro FMU refuses radiation_model = 1 at initialisation, naming the error, instead of
+    running with it; the convolution (the default) runs."""
+    from fmpy.fmi1 import FMICallException
+    from fmu_helpers import Runner
+    from hydroelastic.studies.prepare import prepare
+    p = prepare(case, "modal")
+    messages = []
+    with pytest.raises(FMICallException, match="ExitInitializationMode"):
+        Runner(p.hydro_fmu, "refused", {"radiation_model": 1}, messages=messages)
+    assert any("reproduces the radiation IRF only to" in m and "(radiation_model = 0)" in m
+               for m in messages), messages
+    Runner(p.hydro_fmu, "convolution", {"radiation_model": 0}).close()

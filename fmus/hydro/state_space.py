@@ -79,6 +79,10 @@ LOG = logging.getLogger(__name__)
 ALGORITHM_VERSION = 1
 #: default frequency-domain tolerance of the realisation
 DEFAULT_TOL = 1e-3
+#: the largest frequency-domain error of a realisation that is run with (paper_barge
+#: ~1e-3; the coarse ISSC database plateaus at 4.5e-2; the flat plate of vlfs_plate at
+#: 1.02: its slowly decaying heave IRF defeats the realisation): above it, refused
+MAX_ERROR = 0.1
 ORDERS = (8, 12, 16, 20, 24, 32, 40, 48, 56, 64, 80, 96, 112, 128, 160, 192, 224, 256, 320, 400)
 
 
@@ -409,8 +413,17 @@ class StateSpaceRadiation:
         c = coefficients
         if c.ss_A is None:
             real = realise(c.time, c.irf, tol=DEFAULT_TOL, omega_max=float(np.max(c.omega)))
-            return cls(real.A, real.B, real.C, real.info)
-        return cls(c.ss_A, c.ss_B, c.ss_C, c.ss_info)
+            A, B, C, info = real.A, real.B, real.C, real.info
+        else:
+            A, B, C, info = c.ss_A, c.ss_B, c.ss_C, c.ss_info
+        error = float((info or {}).get("error_frequency", 0.0))
+        if not error <= MAX_ERROR:
+            raise StateSpaceError(
+                f"radiation_model = state space: the realisation (order {A.shape[0]}) "
+                f"reproduces the radiation IRF only to {error:.3g} (relative, frequency "
+                f"domain; at most {MAX_ERROR} is run with); use the convolution "
+                f"(radiation_model = 0)")
+        return cls(A, B, C, info)
 
     def discretise(self, dt: float):
         """(Phi, Gamma) of the zero-order hold over dt (cached)."""
