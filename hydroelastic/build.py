@@ -63,8 +63,9 @@ def build_structure_fmu(case, kind: str, out_dir, basis: str | None = None, data
     data = {}
     db_key = None
     if database is not None:
+        from .hydrodynamics.database import basis_matches
         sig = database.attrs.get("basis_signature")
-        if sig != config["basis_signature"]:
+        if not basis_matches(database, basis_from_case(case, basis)):
             raise ValueError(
                 f"hydrodynamic database basis {database.attrs.get('basis_kind')!r} "
                 f"(signature {sig}) does not match the {kind} structure's {basis} basis "

@@ -237,3 +237,47 @@ def test_issc_real_hull_modal_database():
         pytest.skip("fmus.structure.fem.FEModes not available yet")
     ds = _check_real_hull("modal")
     assert [str(n) for n in ds["radiating_dof"].values][:2] == ["heave", "pitch"]
+
+
+def test_a_basis_equal_to_round_off_finds_its_database():
+    """The FE-derived modes of issc_6750teu differ by ~4e-9 with the number of BLAS
+    threads, and so does their signature (the fields rounded to 1e-9): the shipped database
+    is still found (same fields within BASIS_TOLERANCE), a basis that differs more is not."""
+    import os
+    import subprocess
+    import sys
+    from hydroelastic.hydrodynamics.database import BASIS_TOLERANCE, basis_matches
+    from hydroelastic.structure import basis_from_case
+    code = ("from hydroelastic.hydrodynamics.database import load_database;"
+            "from hydroelastic.structure import basis_from_case;"
+            "from hydroelastic.case import resolve;"
+            "ds = load_database('issc_6750teu', 'modal', build=False, coarse=True);"
+            "print(ds.attrs['basis_signature'], basis_from_case(resolve('issc_6750teu'), "
+            "'modal').signature())")
+    for threads in ("1", "2"):
+        env = dict(os.environ, OPENBLAS_NUM_THREADS=threads, OMP_NUM_THREADS=threads)
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, timeout=300)
+        assert out.returncode == 0, out.stderr[-2000:]
+        print(f"\n{threads} BLAS thread(s): stored / case basis signature "
+              f"{out.stdout.split()[-2:]}")
+    case = resolve("issc_6750teu")
+    ds = load_database(case, "modal", build=False, coarse=True)
+    basis = basis_from_case(case, "modal")
+    assert basis_matches(ds, basis)
+
+    class Shifted:                       # the same basis, one field moved
+        def __init__(self, b, by):
+            self.b, self.by = b, by
+            self.names, self.x_aft, self.x_fore = b.names, b.x_aft, b.x_fore
+
+        def __call__(self, x):
+            v = self.b(x).copy()
+            v[2] += self.by
+            return v
+
+        def signature(self):
+            return "other"
+    scale = max(1.0, float(np.abs(ds["basis_shape"].values).max()))
+    assert basis_matches(ds, Shifted(basis, 0.1 * BASIS_TOLERANCE * scale))
+    assert not basis_matches(ds, Shifted(basis, 10 * BASIS_TOLERANCE * scale))

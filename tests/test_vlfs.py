@@ -288,14 +288,16 @@ def test_finite_depth_rules_are_checked_before_any_solve(case, no_solve):
 
 
 def test_keys_of_the_cases_before_did_not_move():
-    from hydroelastic.hydrodynamics.database import database_key, load_database
+    from hydroelastic.hydrodynamics.database import basis_matches, database_key, load_database
     from hydroelastic.structure import basis_from_case
     for name, coarse in (("paper_barge", False), ("issc_6750teu", True)):
         c = resolve(name)
         for kind in ("modal", "stations"):
             ds = load_database(c, kind, build=False, coarse=coarse)
-            assert ds.attrs["database_key"] == database_key(c, basis_from_case(c, kind),
-                                                            coarse=coarse)
+            basis = basis_from_case(c, kind)      # its signature may differ by round-off
+            assert basis_matches(ds, basis)
+            assert ds.attrs["database_key"] == database_key(
+                c, basis, coarse=coarse, signature=ds.attrs["basis_signature"])
             assert "added_mass_inf_source" not in ds.attrs      # the files as they were
 
 

@@ -60,9 +60,10 @@ import xarray as xr
 
 from .mesh import RESOLVED_WAVELENGTH_RADII, THIN_RESOLVED_WAVELENGTH_RADII  # noqa: F401
 from .quality import DatabaseError
-from .storage import (DB_FORMAT, MAX_IRF_VALUES_ON_DISK, REQUIRED, _attrs_of,  # noqa: F401
+from .storage import (BASIS_TOLERANCE, DB_FORMAT, MAX_IRF_VALUES_ON_DISK,  # noqa: F401
+                      REQUIRED, _attrs_of, basis_matches,
                       _engine, coefficients, merge_complex_values, read_database,
-                      save_database, separate_complex_values)
+                      save_database, separate_complex_values, summary)
 
 LOG = logging.getLogger(__name__)
 
@@ -161,12 +162,14 @@ def capytaine_version() -> str | None:
 
 
 def database_key(case, basis, *, coarse=False, omegas=None, panel_size=None,
-                 capytaine: str | None = None) -> str:
+                 capytaine: str | None = None, signature: str | None = None) -> str:
     """Hash of everything a database depends on (see the module docstring).
 
-    ``capytaine``: the solver version to key on (default: the installed one).
+    ``capytaine``: the solver version to key on (default: the installed one);
+    ``signature``: the basis signature to key on (default ``basis.signature()``; see
+    :func:`basis_matches`).
     """
-    blob = {"format": DB_FORMAT, "basis": basis.signature(),
+    blob = {"format": DB_FORMAT, "basis": signature or basis.signature(),
             "case": _hydro_fields(case, omegas is not None, panel_size is not None),
             "basis_kind": basis.kind, "coarse": bool(coarse),
             "omegas": None if omegas is None else [round(float(w), 12) for w in omegas],
@@ -532,6 +535,16 @@ def load_database(case, basis_kind: str, *, cache_dir=None, build: bool = True,
         if str(attrs.get("database_key")) == want:
             LOG.info("database %s/%s from %s", case.name, basis_kind, path)
             return read_database(path)
+        sig = attrs.get("basis_signature")
+        if sig and sig != basis.signature() and str(attrs.get("database_key")) == database_key(
+                case, basis, coarse=coarse, signature=str(sig),
+                capytaine=None if want == key else str(attrs["capytaine_version"])):
+            ds = read_database(path)      # everything else matches: the fields decide
+            if basis_matches(ds, basis):
+                LOG.info("database %s/%s from %s (basis signature %s, the case's %s: the "
+                         "same fields to round-off)", case.name, basis_kind, path, sig,
+                         basis.signature())
+                return ds
     if not build:
         raise DatabaseError(
             f"no database for case {case.name!r}, basis {basis_kind!r} (key {key}) in "
@@ -539,48 +552,6 @@ def load_database(case, basis_kind: str, *, cache_dir=None, build: bool = True,
     LOG.info("no stored database for %s/%s (key %s): building", case.name, basis_kind, key)
     return build_database(case, basis_kind, coarse=coarse, cache_dir=d, progress=progress,
                           basis=basis)
-
-
-# --- report --------------------------------------------------------------------
-
-def summary(ds: xr.Dataset) -> str:
-    """A human-readable summary of a database (for ``hydroelastic database``)."""
-    a = ds.attrs
-    w = ds["omega"].values
-    names = [str(n) for n in ds["radiating_dof"].values]
-    Ainf = np.diag(ds["added_mass_inf"].transpose("influenced_dof", "radiating_dof").values)
-    C = np.diag(ds["hydrostatic_stiffness"].transpose("influenced_dof", "radiating_dof").values)
-    heads = ", ".join(f"{math.degrees(float(h)):.0f}" for h in np.atleast_1d(
-        ds["wave_direction"].values))
-    lines = [
-        f"hydrodynamic database: case {a.get('case_name')}, basis {a.get('basis_kind')} "
-        f"({len(names)} dofs, signature {a.get('basis_signature')})",
-        f"  key {a.get('database_key')}, Capytaine {a.get('capytaine_version')}, created "
-        f"{a.get('creation_time')}" + (f", file {a['file']}" if "file" in a else ""),
-        f"  water: rho {a.get('rho')} kg/m3, g {a.get('g')} m/s2, depth {a.get('depth')} m",
-        f"  mesh: {a.get('mesh_panels')} hull panels + {a.get('lid_panels')} lid panels, "
-        f"panel size {float(a.get('panel_size', np.nan)):.3g} m "
-        f"(resolved up to {float(a.get('omega_resolved', np.nan)):.3g} rad/s), "
-        f"source {a.get('mesh_source')}",
-        f"  frequencies: {w.size} from {w.min():.4g} to {w.max():.4g} rad/s, + omega = inf; "
-        f"headings {heads} deg",
-        f"  IRF: dt {a.get('irf_dt')} s up to {a.get('irf_duration')} s, tail "
-        f"{a.get('irf_tail')} (n = {a.get('irf_tail_exponent')})",
-        f"  Ogilvie check {a.get('ogilvie_omega_range')} rad/s: added mass "
-        f"{100 * float(a.get('ogilvie_error_added_mass', np.nan)):.2f} %, damping "
-        f"{100 * float(a.get('ogilvie_error_damping', np.nan)):.2f} %",
-        f"  A_inf: {a.get('added_mass_inf_source', 'omega_inf_solve')}"
-        + (f" ({a['added_mass_inf_reason']})" if "added_mass_inf_reason" in a else "")
-        + f"; fitted to Ogilvie's relation differs from the omega = inf solve by at most "
-        f"{100 * float(a.get('added_mass_inf_ogilvie_rel_diff', np.nan)):.2f} % (diagonal)",
-        f"  lid: {a.get('lid_reason', 'uniform panels with a lid')}; "
-        f"{a.get('damping_noise', 'damping noise not checked')}",
-        f"  solve time {float(a.get('solve_time_s', np.nan)):.1f} s",
-        "  dof              A_inf (diag)       C (diag)",
-    ]
-    for n, ai, ci in zip(names, Ainf, C):
-        lines.append(f"  {n:<14s} {ai:14.6g} {ci:14.6g}")
-    return "\n".join(lines)
 
 
 def rebuild_shipped(case_name: str = "paper_barge", kinds=("modal", "stations"),

@@ -11,6 +11,7 @@ Reading needs xarray and netCDF4 only, not Capytaine.
 from __future__ import annotations
 
 import logging
+import math
 import os
 from pathlib import Path
 
@@ -160,6 +161,72 @@ def coefficients(ds: xr.Dataset) -> HydroCoefficients:
             "influenced_dof", "radiating_dof").sel(**pair).values,
         hydrostatic_stiffness=ds["hydrostatic_stiffness"].transpose(
             "influenced_dof", "radiating_dof").sel(**pair).values, **kw)
+
+
+#: the largest difference of a database's sampled basis fields from a case's basis, relative
+#: to the largest field value, that is the same basis: the signature hashes the fields
+#: rounded to 1e-9, and the FE-derived modes of a non-uniform beam (issc_6750teu) differ by
+#: up to 4e-9 with the number of BLAS threads (1 vs 2: another signature, same modes)
+BASIS_TOLERANCE = 1e-6
+
+
+def basis_matches(ds: xr.Dataset, basis) -> bool:
+    """Whether a database was computed on ``basis``: the same signature, or the same dof
+    names and fields (``basis_shape``) within :data:`BASIS_TOLERANCE`."""
+    if ds.attrs.get("basis_signature") == basis.signature():
+        return True
+    if "basis_shape" not in ds or [str(n) for n in ds["radiating_dof"].values] != list(basis.names):
+        return False
+    stored = ds["basis_shape"].transpose("radiating_dof", "x_basis")
+    x = stored["x_basis"].values
+    if not (np.isclose(x[0], basis.x_aft) and np.isclose(x[-1], basis.x_fore)):
+        return False
+    now = basis(x)
+    scale = max(1.0, float(np.max(np.abs(now))))
+    return bool(np.max(np.abs(stored.values - now)) <= BASIS_TOLERANCE * scale)
+
+
+
+# --- report ------------------------------------------------------------------------------------------------------------------------------------
+
+def summary(ds: xr.Dataset) -> str:
+    """A human-readable summary of a database (for ``hydroelastic database``)."""
+    a = ds.attrs
+    w = ds["omega"].values
+    names = [str(n) for n in ds["radiating_dof"].values]
+    Ainf = np.diag(ds["added_mass_inf"].transpose("influenced_dof", "radiating_dof").values)
+    C = np.diag(ds["hydrostatic_stiffness"].transpose("influenced_dof", "radiating_dof").values)
+    heads = ", ".join(f"{math.degrees(float(h)):.0f}" for h in np.atleast_1d(
+        ds["wave_direction"].values))
+    lines = [
+        f"hydrodynamic database: case {a.get('case_name')}, basis {a.get('basis_kind')} "
+        f"({len(names)} dofs, signature {a.get('basis_signature')})",
+        f"  key {a.get('database_key')}, Capytaine {a.get('capytaine_version')}, created "
+        f"{a.get('creation_time')}" + (f", file {a['file']}" if "file" in a else ""),
+        f"  water: rho {a.get('rho')} kg/m3, g {a.get('g')} m/s2, depth {a.get('depth')} m",
+        f"  mesh: {a.get('mesh_panels')} hull panels + {a.get('lid_panels')} lid panels, "
+        f"panel size {float(a.get('panel_size', np.nan)):.3g} m "
+        f"(resolved up to {float(a.get('omega_resolved', np.nan)):.3g} rad/s), "
+        f"source {a.get('mesh_source')}",
+        f"  frequencies: {w.size} from {w.min():.4g} to {w.max():.4g} rad/s, + omega = inf; "
+        f"headings {heads} deg",
+        f"  IRF: dt {a.get('irf_dt')} s up to {a.get('irf_duration')} s, tail "
+        f"{a.get('irf_tail')} (n = {a.get('irf_tail_exponent')})",
+        f"  Ogilvie check {a.get('ogilvie_omega_range')} rad/s: added mass "
+        f"{100 * float(a.get('ogilvie_error_added_mass', np.nan)):.2f} %, damping "
+        f"{100 * float(a.get('ogilvie_error_damping', np.nan)):.2f} %",
+        f"  A_inf: {a.get('added_mass_inf_source', 'omega_inf_solve')}"
+        + (f" ({a['added_mass_inf_reason']})" if "added_mass_inf_reason" in a else "")
+        + f"; fitted to Ogilvie's relation differs from the omega = inf solve by at most "
+        f"{100 * float(a.get('added_mass_inf_ogilvie_rel_diff', np.nan)):.2f} % (diagonal)",
+        f"  lid: {a.get('lid_reason', 'uniform panels with a lid')}; "
+        f"{a.get('damping_noise', 'damping noise not checked')}",
+        f"  solve time {float(a.get('solve_time_s', np.nan)):.1f} s",
+        "  dof              A_inf (diag)       C (diag)",
+    ]
+    for n, ai, ci in zip(names, Ainf, C):
+        lines.append(f"  {n:<14s} {ai:14.6g} {ci:14.6g}")
+    return "\n".join(lines)
 
 
 def _attrs_of(path: Path) -> dict:

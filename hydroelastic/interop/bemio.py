@@ -86,7 +86,8 @@ def _body_properties(f, ds, case, d, idx, n):
         beam = beam_from_case(case)
         mass, x_g = beam.total_mass(), beam.x_g()
         basis = basis_from_case(case, str(ds.attrs.get("basis_kind", "modal")), beam)
-        if basis.signature() == ds.attrs.get("basis_signature"):
+        from ..hydrodynamics.storage import basis_matches
+        if basis_matches(ds, basis):
             M, K, _ = beam.generalised_matrices(basis)
             M, K = d["map"].from_ours(M), d["map"].from_ours(K)
         else:
