@@ -510,3 +510,28 @@ def test_issc_sagging_exceeds_hogging_more_at_5_than_at_2_percent_steepness(tmp_
         assert h["still_water"] < 0                  # hogging in still water
     assert ratio[0.05] > 1.05
     assert ratio[0.05] > ratio[0.02] > 1
+
+
+def test_sea_states_take_the_nonlinear_loads(prepared, case, tmp_path):
+    """`sea-states --froude-krylov nonlinear` runs the nonlinear Hydro FMU (before, a
+    nonlinear case ran its irregular seas linearly): a small sea state gives the linear
+    midship VBM std within 3 % (measured +1.2 %: the linear model interpolates the
+    database excitation between its frequencies, the nonlinear Froude-Krylov force is
+    exact at every component's), not bit for bit; the ratio depends on Hs (the same
+    seed: a linear model's would not)."""
+    from hydroelastic.studies.sea_states import sea_states
+    build = prepared["linear", "modal"].structure_fmu.parent.parent
+    std = {}
+    for Hs in (0.1, 6.0):
+        scatter = tmp_path / f"hs{Hs:g}.csv"
+        scatter.write_text(f"name,Hs,Tp,heading_deg,duration_s\nhs{Hs:g},{Hs},10,180,300\n")
+        for fk in ("linear", "nonlinear"):
+            (row,) = sea_states(case, scatter, structure="modal", processes=1,
+                                analysis=False, froude_krylov=fk,
+                                build_dir=build / fk)
+            std[Hs, fk] = row["std_M"]
+    small = std[0.1, "nonlinear"] / std[0.1, "linear"] - 1
+    steep = std[6.0, "nonlinear"] / std[6.0, "linear"] - 1
+    print(f"\nmidship VBM std nonlinear / linear - 1: Hs 0.1 m {small:+.2e}, Hs 6 m {steep:+.2e}")
+    assert 0 < abs(small) < 0.03
+    assert abs(steep - small) > 1e-4

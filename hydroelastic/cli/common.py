@@ -145,3 +145,22 @@ def write_csv(path, rows, units=None) -> Path:
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def add_froude_krylov(p) -> None:
+    """``--froude-krylov linear|nonlinear`` (default: the case's hydro.froude_krylov)."""
+    p.add_argument("--froude-krylov", choices=["linear", "nonlinear"], default=None,
+                   help="Froude-Krylov and hydrostatic loads: linear (the database's) or "
+                        "nonlinear (on the instantaneous wetted hull, docs/nonlinear-loads.md);"
+                        " default the case's hydro.froude_krylov")
+
+
+def add_wave_options(p, every_point: bool = False) -> None:
+    """``--amplitude`` / ``--steepness`` (one of them) and ``--froude-krylov``."""
+    of = " of every point" if every_point else ""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--amplitude", type=positive_float, default=None,
+                   help=f"wave amplitude A (m){of}, default the case's waves.amplitude")
+    g.add_argument("--steepness", type=positive_float, default=None,
+                   help=f"wave steepness H/lambda (< 1/7){of}: A = steepness x lambda / 2")
+    add_froude_krylov(p)

@@ -10,9 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from ..schemes import DEFAULT_SCHEME, RUN_SCHEMES
-from .common import (Bar, add_case, add_structure, ints, lambdas, out_file, out_folder,
-                     positive_float,
-                     positive_int, write_csv)
+from .common import (Bar, add_case, add_structure, add_wave_options, ints, lambdas,
+                     out_file, out_folder, positive_float, positive_int, write_csv)
 from .sweeps import add_coarse, add_deflection_x, deflection_x
 
 EXTRAPOLATIONS = ["hold", "linear", "quadratic"]
@@ -229,19 +228,6 @@ def cmd_demo(args) -> int:
                                scheduler=None, radiation="convolution", resume=False))
     print(f"\ndemo done in {time.perf_counter() - t0:.0f} s; figures 1-10 in {out}/")
     return 0
-
-
-def add_wave_options(s) -> None:
-    """``--amplitude`` / ``--steepness`` (one of them) and ``--froude-krylov``."""
-    g = s.add_mutually_exclusive_group()
-    g.add_argument("--amplitude", type=positive_float, default=None,
-                   help="wave amplitude A (m), default the case's waves.amplitude")
-    g.add_argument("--steepness", type=positive_float, default=None,
-                   help="wave steepness H/lambda (< 1/7): A = steepness x lambda / 2")
-    s.add_argument("--froude-krylov", choices=["linear", "nonlinear"], default=None,
-                   help="Froude-Krylov and hydrostatic loads: linear (the database's) or "
-                        "nonlinear (on the instantaneous wetted hull, docs/nonlinear-loads.md);"
-                        " default the case's hydro.froude_krylov")
 
 
 def register(sub) -> None:

@@ -4,8 +4,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .common import (Bar, add_case, add_structure, floats, lambdas, out_folder,
-                     positive_float, positive_int, write_csv)
+from .common import (Bar, add_case, add_froude_krylov, add_structure, add_wave_options,
+                     floats, lambdas, out_folder, positive_float, positive_int, write_csv)
 from .loads import add_design_options
 
 
@@ -109,7 +109,7 @@ def cmd_sea_states(args) -> int:
                           progress=bar, resume=args.resume, analysis=not args.no_analysis,
                           section_modulus=args.section_modulus, sn_curve=args.sn_curve,
                           scf=args.scf, split_fraction=args.split_fraction,
-                          figures=not args.no_figures)
+                          figures=not args.no_figures, froude_krylov=args.froude_krylov)
     finally:
         bar.close()
     print(f"{len(rows)} sea states in {time.perf_counter() - t0:.1f} s "
@@ -155,17 +155,7 @@ def register(sub) -> None:
                    help="dask.distributed scheduler address (default: local processes)")
     s.add_argument("--radiation", choices=["convolution", "state-space"],
                    default="convolution", help="Hydro FMU radiation_model")
-    g = s.add_mutually_exclusive_group()
-    g.add_argument("--amplitude", type=positive_float, default=None,
-                   help="wave amplitude A (m) of every point, default the case's "
-                        "waves.amplitude")
-    g.add_argument("--steepness", type=positive_float, default=None,
-                   help="wave steepness H/lambda (< 1/7) of every point: A = steepness x "
-                        "lambda / 2")
-    s.add_argument("--froude-krylov", choices=["linear", "nonlinear"], default=None,
-                   help="Froude-Krylov and hydrostatic loads: linear (the database's) or "
-                        "nonlinear (on the instantaneous wetted hull, docs/nonlinear-loads.md);"
-                        " default the case's hydro.froude_krylov")
+    add_wave_options(s, every_point=True)
     add_coarse(s)
     add_deflection_x(s)
     s.add_argument("--out", default="results/rao")
@@ -196,6 +186,7 @@ def register(sub) -> None:
                    help="no spectrum_<name>.png / peaks_<name>.png")
     s.add_argument("--no-analysis", action="store_true",
                    help="series and midship statistics only (no design values)")
+    add_froude_krylov(s)
     s.set_defaults(func=cmd_sea_states)
 
     s = sub.add_parser("bench", help="performance benchmark (benchmarks/run.py)")

@@ -196,8 +196,11 @@ def _sea_state_job(job):
               + [f"structure.V[{k + 1}]" for k in range(len(xs))] + ["hydro.eta"]
               + [f"structure.w[{i + 1}]" for i in range(n_dof)]
               + ["structure.q[1]", "structure.q[2]"])
+    from .runs import still_water_start
+    sp = still_water_start(p)      # a nonlinear case starts from its still-water balance
     system = coupled_system(p.structure_fmu, p.hydro_fmu, step_size=h, stop_time=n * h,
-                            hydro_parameters=hp, record=record,
+                            hydro_parameters=hp, structure_parameters=sp or None,
+                            froude_krylov=case.froude_krylov == "nonlinear", record=record,
                             name=f"{case.name}_{structure}_{s['name']}")
     ds = run_master(system)
     t = ds["time"].values
@@ -228,7 +231,8 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
                scheduler=None, radiation: str = "convolution", build_dir=None,
                out_dir=None, progress=None, resume: bool = False, analysis: bool = True,
                section_modulus=None, sn_curve: str = "D-air", scf: float | None = None,
-               split_fraction: float | None = None, figures: bool = True) -> list[dict]:
+               split_fraction: float | None = None, figures: bool = True,
+               froude_krylov: str | None = None) -> list[dict]:
     """Run the sea states of a scatter (a CSV path or a list of dicts).
 
     Returns one dict per record (the summary columns plus the series ``time``,
@@ -247,11 +251,14 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
     (``section_modulus``: :func:`hydroelastic.loads.fatigue.section_moduli`, else the
     case's ``[loads] section_modulus_m3``) switch on the fatigue rows with the S-N curve
     ``sn_curve`` and the stress concentration factor ``scf`` (None: the case's
-    ``[loads] scf``, else 1).
+    ``[loads] scf``, else 1).  ``froude_krylov`` ("linear", "nonlinear", None: the case's
+    ``hydro.froude_krylov``): the Froude-Krylov and hydrostatic loads of the Hydro FMU
+    (docs/nonlinear-loads.md).
     """
     if radiation not in RADIATION:
         raise ValueError(f"radiation = {radiation!r}; allowed: convolution, state-space")
-    case = resolve(case)
+    from .runs import with_froude_krylov
+    case = with_froude_krylov(resolve(case), froude_krylov)
     states = read_scatter(scatter) if isinstance(scatter, (str, Path)) else list(scatter)
     states = expand_seeds(states)
     prepared = prepare(case, structure, build_dir)
