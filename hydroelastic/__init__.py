@@ -33,7 +33,10 @@ def run(case="paper_barge", structure: str = "modal", lambda_over_L: float = 1.0
     ``reference``, ``results`` as an xarray Dataset).  ``options``: ``dt``,
     ``periods``, ``scheme`` (a name of :data:`hydroelastic.schemes.SCHEMES` or an
     :class:`orchestrator.system.Scheme`), ``out_dir``, ``hydro_parameters``,
-    ``structure_parameters``.
+    ``structure_parameters``, ``amplitude`` (m) or ``steepness`` (H/lambda),
+    ``froude_krylov`` ("linear" or "nonlinear", docs/nonlinear-loads.md),
+    ``deflection_x`` (extra deflection points, m), ``allow_short`` (a record too short
+    for the amplitude fit is run and kept, without amplitudes, instead of refused).
     """
     from .studies.runs import wave_run
     return wave_run(load_case(case), structure, lambda_over_L, **options)
@@ -44,7 +47,8 @@ def rao(case="paper_barge", structure: str = "both", lambda_over_L=None, **optio
     then :func:`~hydroelastic.studies.sweeps.rao_table`.
 
     ``lambda_over_L``: a list (default: the case's ``[waves] lambda_over_L``);
-    ``options``: ``dt``, ``periods``, ``processes``, ``scheduler``, ``radiation``.
+    ``options``: ``dt``, ``periods``, ``processes``, ``scheduler``, ``radiation``,
+    ``amplitude`` or ``steepness``, ``froude_krylov``, ``deflection_x``.
     """
     import numpy as np
 
