@@ -133,6 +133,7 @@ def test_case_that_is_a_folder_or_missing(capsys, tmp_path):
     (["run", "--structure", "modal", "--dt", "20"], "at least 8 are needed"),
     (["run", "--structure", "modal", "--dt", "2"], "at least 8 are needed"),
     (["run", "--structure", "modal", "--t-end", "1e9"], "more than the 5e+06 one run may take"),
+    (["run", "--structure", "modal", "--t-end", "1e-300"], "less than two steps of dt"),
     (["rao", "--structure", "modal", "--dt", "10", "--lambda-over-L", "0.5,1"],
      "at least 8 are needed"),
     (["rao", "--structure", "modal", "--lambda-over-L", "0.3:3:5000"], "at most 2000"),

@@ -333,3 +333,16 @@ def test_a_state_space_realisation_that_misses_the_irf_is_refused(case):
     assert any("reproduces the radiation IRF only to" in m and "(radiation_model = 0)" in m
                for m in messages), messages
     Runner(p.hydro_fmu, "convolution", {"radiation_model": 0}).close()
+
+
+def test_the_cli_error_of_a_refused_state_space_says_why(case, capsys, tmp_path):
+    """The one-line error of a run whose FMU refused at initialisation carries the FMU's own
+    explanation (not only pythonfmu's generic fatal status)."""
+    from hydroelastic.cli import main
+    code = main(["-q", "rao", "--case", "vlfs_plate", "--structure", "modal",
+                 "--lambda-over-L", "1.0", "--radiation", "state-space", "--processes", "1",
+                 "--out", str(tmp_path / "rao")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1
+    line = [m for m in err if m.startswith("error:")]
+    assert len(line) == 1 and "reproduces the radiation IRF only to" in line[0], err

@@ -128,6 +128,15 @@ def make_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line(err) -> str:
+    """The first line of a master error, with the first error the failing FMU logged (its
+    own explanation; the status line after it is pythonfmu's generic one)."""
+    lines = str(err).splitlines()
+    cause = next((m.strip()[len("[error]"):].strip() for m in lines[1:]
+                  if m.strip().startswith("[error]")), None)
+    return lines[0] + (f" The FMU said: {cause}" if cause else "")
+
+
 def main(argv=None) -> int:
     """Run one command.  Exit status: 0 done, 1 a run failed (an FMU error, a diverged
     co-simulation, an internal error), 2 a usage error (a bad case, option or file),
@@ -150,7 +159,7 @@ def main(argv=None) -> int:
               f"kept in --out; rerun with --resume to finish a sweep", file=sys.stderr)
         return 143 if term else 130
     except MasterError as err:
-        print(f"error: {str(err).splitlines()[0]}", file=sys.stderr)
+        print(f"error: {_one_line(err)}", file=sys.stderr)
         return 1
     except (CaseError, ValueError, FileNotFoundError, NotADirectoryError,
             IsADirectoryError) as err:

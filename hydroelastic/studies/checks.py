@@ -111,6 +111,9 @@ def check_record(omega: float, periods: float, ramp_periods: float, window: int,
                          f"{periods * T / dt:.3g} steps, more than the {MAX_STEPS:.0e} one run "
                          f"may take (records of ~{MAX_STEPS * 47 * 8 / 1e9:.0f} GB); split it "
                          f"or use a longer step")
+    if dt is not None and periods * T < 2 * dt * (1 - 1e-9):
+        raise ValueError(f"{what}: {periods * T:.4g} s is less than two steps of dt = "
+                         f"{dt:.4g} s: nothing to record")
     reason = short_record(omega, periods, ramp_periods, window)
     if reason is not None and not allow_short:
         raise ValueError(f"{what}: cannot give a steady amplitude: {reason}")
