@@ -203,10 +203,9 @@ def mechanical_ports(system: System, effort: str = "F", flow: str = "v", labels=
 # --------------------------------------------------------------------------
 # writing
 # --------------------------------------------------------------------------
-def model_description_path(fmu) -> Path:
+def model_description_path(fmu, model_name: str) -> Path:
     """Where libcosim looks first for an FMU's OSP model description: beside the FMU."""
-    fmu = Path(fmu)
-    return fmu.parent / f"{read_model_description(str(fmu)).modelName}{OSP_MD_SUFFIX}"
+    return Path(fmu).resolve().parent / f"{model_name}{OSP_MD_SUFFIX}"
 
 
 def model_description_tree(md, ports) -> ET.ElementTree:
@@ -268,7 +267,7 @@ def write_model_descriptions(system: System, plan: PortPlan) -> dict:
         ports = plan.ports.get(comp.name) or []
         if not ports:
             continue
-        path = Path(comp.fmu_path).resolve().parent / f"{mds[comp.name].modelName}{OSP_MD_SUFFIX}"
+        path = model_description_path(comp.fmu_path, mds[comp.name].modelName)
         if path in files:
             if set(files[path][1]) != set(ports):
                 raise SystemDescriptionError(

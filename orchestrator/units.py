@@ -311,7 +311,6 @@ class _Unit:
         prebuilt (see the module docstring; the caller checks the status with
         :func:`check_status`)."""
         f = self.fmu
-        self.c = f.component
         self.cv = ctypes.c_void_p(f.component)
         self.fmi_set_real = raw_function(f, "fmi2SetReal")
         self.fmi_get_real = raw_function(f, "fmi2GetReal")

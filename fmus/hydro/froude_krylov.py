@@ -332,7 +332,6 @@ class FroudeKrylovLoads:
         q = np.einsum("qv,tvc->tqc", _BARY, tri).reshape(-1, 3)
         self._quad = _Points(self.grid, *q.T.copy())
         self._wq = np.repeat(self.area_z / 3.0, 3)
-        self.last = {}
         self.set_wave(wave)
         zero = np.zeros(self.n_dof)
         self.still_water_panels = self._raw(0.0, zero, calm=True)[1]
@@ -351,14 +350,6 @@ class FroudeKrylovLoads:
         self._waves = _Waves(wave, self.g, self.depth, self.x_ref)
         self._wv = _WavePoints(self._waves, self._vert.x, self._vert.y)
         self._wqp = _WavePoints(self._waves, self._quad.x, self._quad.y)
-
-    @property
-    def n_vertices(self) -> int:
-        return self._vert.z.size
-
-    def waterplane_area(self) -> float:
-        """The projected area of the deck (z > 0 triangles), m2."""
-        return float(self.area_z[self._tri[:, :, 2].min(axis=1) > 0].sum())
 
     # --- pressure --------------------------------------------------------------------
     def _pressure(self, zp, A):
@@ -426,8 +417,6 @@ class FroudeKrylovLoads:
             Pf, Ph = self._pressure(z + cut.displacement(D), A)
             wts *= -self.rho_g
             G += cut.gather(Pf * wts, Ph * wts)
-        self.last = dict(n_wet=int(np.count_nonzero(nw == 3)), n_cut=int(part.size),
-                         n_dry=int(np.count_nonzero(nw == 0)))
         return G @ grid.phi.T
 
     def loads(self, t: float, w) -> tuple[np.ndarray, np.ndarray]:

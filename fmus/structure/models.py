@@ -333,17 +333,13 @@ class FEStructure(StructureModel):
         M_el = 0.5 * (M_el + M_el.T)
         lam, psi = sla.eigh(self.K_total, self.M_total)
         omega = np.sqrt(np.maximum(lam, 0.0))
-        rigid_share = np.einsum("ij,ij->j", psi, (fe.M - M_el) @ psi)
-        rigid = _rigid_like(psi, rigid_share)
         # the rigid-body share of each mode's structural mass (psi is M_total-normalised:
         # with an added mass 50 times the structure's, the rigid-like wet modes of the plate
         # have an absolute share of 1/50, below that of a rotation-dominated mode near
-        # 3000 rad/s, which was taken for rigid); where this picks other modes than the
-        # absolute share did before (never for paper_barge or issc_6750teu), it is used
+        # 3000 rad/s; for paper_barge and issc_6750teu both pick the same modes)
+        rigid_share = np.einsum("ij,ij->j", psi, (fe.M - M_el) @ psi)
         fraction = rigid_share / np.maximum(np.einsum("ij,ij->j", psi, fe.M @ psi), 1e-300)
-        rigid_f = _rigid_like(psi, fraction)
-        if set(rigid_f.tolist()) != set(rigid.tolist()):
-            rigid = rigid_f
+        rigid = _rigid_like(psi, fraction)
         elastic = [j for j in range(len(omega)) if j not in set(rigid)][:2]
         self.wet_omega = omega
         self.rayleigh_modes = omega[elastic]

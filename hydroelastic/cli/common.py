@@ -149,7 +149,8 @@ def write_csv(path, rows, units=None) -> Path:
 
 def add_froude_krylov(p) -> None:
     """``--froude-krylov linear|nonlinear`` (default: the case's hydro.froude_krylov)."""
-    p.add_argument("--froude-krylov", choices=["linear", "nonlinear"], default=None,
+    from ..case import FROUDE_KRYLOV
+    p.add_argument("--froude-krylov", choices=list(FROUDE_KRYLOV), default=None,
                    help="Froude-Krylov and hydrostatic loads: linear (the database's) or "
                         "nonlinear (on the instantaneous wetted hull, docs/nonlinear-loads.md);"
                         " default the case's hydro.froude_krylov")
@@ -164,3 +165,34 @@ def add_wave_options(p, every_point: bool = False) -> None:
     g.add_argument("--steepness", type=positive_float, default=None,
                    help=f"wave steepness H/lambda (< 1/7){of}: A = steepness x lambda / 2")
     add_froude_krylov(p)
+
+
+def add_coarse(s) -> None:
+    """``--coarse``: the coarse database variant (``run``, ``rao``, ``reference``)."""
+    s.add_argument("--coarse", action="store_true",
+                   help="the coarse hydrodynamic database variant (fewer frequencies; shipped "
+                        "for issc_6750teu, built by a BEM solve for another case); default: "
+                        "the full database")
+
+
+def add_deflection_x(s) -> None:
+    """``--deflection-x X1,X2,...`` (``run``, ``rao``, ``reference``)."""
+    s.add_argument("--deflection-x", default=None, metavar="X1,X2,...",
+                   help="points x (m, from the aft end or the AP, inside the hull) where the "
+                        "deflection is output besides the output sections; default: the "
+                        "output sections only")
+
+
+def deflection_x(args, case) -> tuple:
+    """The points of ``--deflection-x`` (m), checked against the case (a ValueError names
+    the option and what is wrong, before anything runs)."""
+    from ..results import deflection_points
+    text = getattr(args, "deflection_x", None)
+    if text is None:
+        return ()
+    values = floats(text, "--deflection-x")
+    try:
+        deflection_points(case, values)
+    except ValueError as err:
+        raise ValueError(f"--deflection-x {text!r}: {err}") from None
+    return values

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from ..schemes import DEFAULT_SCHEME, RUN_SCHEMES
-from .common import (Bar, add_case, add_structure, add_wave_options, ints, lambdas,
-                     out_file, out_folder, positive_float, positive_int, write_csv)
-from .sweeps import add_coarse, add_deflection_x, deflection_x
+from .common import (Bar, add_case, add_coarse, add_deflection_x, add_structure,
+                     add_wave_options, deflection_x, ints, lambdas, out_file, out_folder,
+                     positive_float, positive_int, write_csv)
 
 EXTRAPOLATIONS = ["hold", "linear", "quadratic"]
 

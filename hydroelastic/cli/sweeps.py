@@ -4,40 +4,10 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .common import (Bar, add_case, add_froude_krylov, add_structure, add_wave_options,
-                     floats, lambdas, out_folder, positive_float, positive_int, write_csv)
+from .common import (Bar, add_case, add_coarse, add_deflection_x, add_froude_krylov,
+                     add_structure, add_wave_options, deflection_x, lambdas, out_folder,
+                     positive_float, positive_int, write_csv)
 from .loads import add_design_options
-
-
-def add_coarse(s) -> None:
-    """``--coarse``: the coarse database variant (``run``, ``rao``, ``reference``)."""
-    s.add_argument("--coarse", action="store_true",
-                   help="the coarse hydrodynamic database variant (fewer frequencies; shipped "
-                        "for issc_6750teu, built by a BEM solve for another case); default: "
-                        "the full database")
-
-
-def add_deflection_x(s) -> None:
-    """``--deflection-x X1,X2,...`` (``run``, ``rao``, ``reference``)."""
-    s.add_argument("--deflection-x", default=None, metavar="X1,X2,...",
-                   help="points x (m, from the aft end or the AP, inside the hull) where the "
-                        "deflection is output besides the output sections; default: the "
-                        "output sections only")
-
-
-def deflection_x(args, case) -> tuple:
-    """The points of ``--deflection-x`` (m), checked against the case (a ValueError names
-    the option and what is wrong, before anything runs)."""
-    from ..results import deflection_points
-    text = getattr(args, "deflection_x", None)
-    if text is None:
-        return ()
-    values = floats(text, "--deflection-x")
-    try:
-        deflection_points(case, values)
-    except ValueError as err:
-        raise ValueError(f"--deflection-x {text!r}: {err}") from None
-    return values
 
 
 def cmd_rao(args) -> int:

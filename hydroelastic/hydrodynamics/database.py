@@ -539,12 +539,13 @@ def load_database(case, basis_kind: str, *, cache_dir=None, build: bool = True,
         if sig and sig != basis.signature() and str(attrs.get("database_key")) == database_key(
                 case, basis, coarse=coarse, signature=str(sig),
                 capytaine=None if want == key else str(attrs["capytaine_version"])):
-            ds = read_database(path)      # everything else matches: the fields decide
-            if basis_matches(ds, basis):
+            with xr.open_dataset(path, engine=_engine()) as f:  # the fields decide
+                same = basis_matches(f, basis)
+            if same:
                 LOG.info("database %s/%s from %s (basis signature %s, the case's %s: the "
                          "same fields to round-off)", case.name, basis_kind, path, sig,
                          basis.signature())
-                return ds
+                return read_database(path)
     if not build:
         raise DatabaseError(
             f"no database for case {case.name!r}, basis {basis_kind!r} (key {key}) in "

@@ -147,11 +147,6 @@ class MeshPlan:
         """A lid closer to the bottom than LID_CLEARANCE_MIN: refused."""
         return self.lid and self.lid_clearance < LID_CLEARANCE_MIN
 
-    @property
-    def lid_close(self) -> bool:
-        """A lid closer than LID_CLEARANCE_GOOD: used, with a warning."""
-        return self.lid and self.lid_clearance < LID_CLEARANCE_GOOD
-
     def key_fields(self):
         """What a database key adds for this plan (None for the legacy panelling)."""
         if self.legacy:

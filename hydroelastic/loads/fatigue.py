@@ -41,8 +41,6 @@ from ..case_checks import MAX_SECTION_MODULUS_M3
 LOG = logging.getLogger(__name__)
 
 DATA = Path(__file__).parent / "data"
-#: m3: above it a value is not a ship's section modulus (a unit mistake)
-MAX_SECTION_MODULUS = MAX_SECTION_MODULUS_M3
 SN_FILE = DATA / "sn_curves_dnv_rp_c203_2016.csv"
 
 
@@ -301,8 +299,9 @@ def section_moduli(case, option=None, n_sections: int | None = None):
     if bad:
         raise ValueError(f"{where} {value!r}: section modulus {bad[0]} m3 must be a finite "
                          f"number > 0")
-    if any(v > MAX_SECTION_MODULUS for v in vals):
-        raise ValueError(f"{where} {value!r}: a section modulus above 1000 m3 is not a ship's "
+    if any(v > MAX_SECTION_MODULUS_M3 for v in vals):
+        raise ValueError(f"{where} {value!r}: a section modulus above "
+                         f"{MAX_SECTION_MODULUS_M3:g} m3 is not a ship's "
                          f"(units are m3; a 300 m ship has ~20-60 m3)")
     return np.array(vals * n if len(vals) == 1 else vals, float)
 

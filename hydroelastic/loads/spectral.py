@@ -17,7 +17,7 @@ section 5), the response of the linear model is a zero-mean Gaussian process wit
                                     maxima in the duration T, Ochi 1998 sec. 8.2).
 
 The integrals run over the frequencies the Hydro FMU puts its wave components on,
-[0.5, 3] omega_p (:data:`hydroelastic.studies.sea_states.COMPONENT_RANGE`), so that the
+[0.5, 3] omega_p (:data:`COMPONENT_RANGE`), so that the
 spectral values are those of the very model the co-simulation runs.
 
 The uncertainty of a time-domain std from one record of length T: for a Gaussian
@@ -43,10 +43,9 @@ LOG = logging.getLogger(__name__)
 
 #: the Hydro FMU's wave components lie in [0.5, 3] omega_p (fmus.hydro.waves.irregular_wave)
 COMPONENT_RANGE = (0.5, 3.0)
-#: the quantities of a transfer function, per m of wave amplitude: VBM (N.m), VSF (N) and
-#: the vertical deflection w (m; the hull girder's elastic deflection or the total,
+#: the units of a transfer function's quantities, per m of wave amplitude: VBM (N.m), VSF
+#: (N) and the vertical deflection w (m; the hull girder's elastic deflection or the total,
 #: :mod:`hydroelastic.loads.deflection`)
-QUANTITIES = ("M", "V", "w")
 UNITS = {"M": "N.m", "V": "N", "w": "m"}
 
 _CACHE: dict = {}

@@ -30,6 +30,7 @@ from orchestrator.master import run as run_master
 
 from ..case import resolve
 from ..coupling import coupled_system
+from ..loads.spectral import COMPONENT_RANGE, component_range
 from ..results import recorded_deflection
 
 from .journal import Journal, point_key
@@ -129,10 +130,6 @@ def expand_seeds(states) -> list[dict]:
     return out
 
 
-#: irregular waves have components from 0.5 to 3 omega_p (fmus.hydro.waves.irregular_wave)
-COMPONENT_RANGE = (0.5, 3.0)
-
-
 def check_states(case, states, database, dt=None) -> None:
     """Every sea state of a batch checked before the first one runs: a ValueError names
     the first bad one (its row), the value and what the database allows."""
@@ -140,8 +137,7 @@ def check_states(case, states, database, dt=None) -> None:
     heads = np.degrees(np.atleast_1d(database["wave_direction"].values))
     for k, s in enumerate(states):
         where = f"sea state {s.get('name', k + 1)!r} ({s.get('row', f'entry {k + 1}')})"
-        wp = 2 * math.pi / s["Tp"]
-        lo, hi = COMPONENT_RANGE[0] * wp, COMPONENT_RANGE[1] * wp
+        lo, hi = component_range(s["Tp"])
         if lo < om.min() - 1e-9 or hi > om.max() + 1e-9:
             tp_lo = 2 * math.pi * COMPONENT_RANGE[1] / om.max()
             tp_hi = 2 * math.pi * COMPONENT_RANGE[0] / om.min()
