@@ -78,6 +78,61 @@ def test_convolution_ring_product_equals_the_exact_sum(coeffs, basis, memory):
     assert checked > 50 and worst <= 1e-11, worst
 
 
+@pytest.mark.parametrize("basis, change", [("modal", True), ("stations", False)])
+def test_convolution_fft_blocks_equal_the_one_product_per_step(coeffs, basis, change,
+                                                               monkeypatch):
+    """The far parts of each block of forces by one FFT correlation (+ the near part per
+    step) against the one (n, C n) product per step, over several blocks, a change of
+    step (the general sum until the other step leaves the 30 s memory, then blocks again)
+    and a restored state inside a block."""
+    import fmus.hydro.radiation as radiation
+    from fmus.hydro.radiation import BLOCK_STEPS, RadiationMemory
+    assert 8 * 8 * round(MEMORY / 0.05) >= radiation.BLOCK_MIN_MACS    # blocked by default
+    rng = np.random.default_rng(5)
+    steps = [0.05] * (3 * BLOCK_STEPS + 17)
+    if change:           # (the general sum of the stations basis is slow: modal only)
+        steps += [0.04] * 2 + [0.05] * (600 + 3 * BLOCK_STEPS)
+    V = rng.normal(size=(len(steps), coeffs[basis].irf.shape[1]))
+    V += np.sin(0.5 * np.arange(len(steps)))[:, None]          # a smooth part, as in a run
+    calls = []
+
+    def run(min_macs, restore_at=None):
+        monkeypatch.setattr(radiation, "BLOCK_MIN_MACS", min_macs)
+        rm = RadiationMemory.from_coefficients(coeffs[basis], MEMORY)
+        far = rm._far_parts
+        rm._far_parts = lambda *a: calls.append(1) or far(*a)
+        out = []
+        for k, (dt, v) in enumerate(zip(steps, V)):
+            if k == restore_at:
+                state = rm.get_state()
+                rm = RadiationMemory.from_coefficients(coeffs[basis], MEMORY)
+                rm.set_state(state)
+            out.append(rm.step(v, dt))
+        return np.array(out)
+
+    plain = run(10 ** 18)
+    assert not calls
+    blocked = run(0)
+    assert len(calls) >= (5 if change else 3)      # blocks before and after the change
+    calls.clear()
+    restored = run(0, restore_at=BLOCK_STEPS + 40)
+    scale = np.max(np.abs(plain), axis=0)
+    assert np.max(np.abs(blocked - plain) / scale) <= 1e-13
+    assert np.max(np.abs(restored - plain) / scale) <= 1e-13
+    assert _rel(blocked[-1], _slow_force_of(coeffs[basis], steps, V)) <= 1e-11
+
+
+MEMORY = 30.0
+
+
+def _slow_force_of(c, steps, V):
+    from fmus.hydro.radiation import RadiationMemory
+    rm = RadiationMemory.from_coefficients(c, MEMORY)
+    for dt, v in zip(steps, V):
+        rm.advance(v, dt)
+    return _slow_force(rm)
+
+
 def test_state_space_step_in_place_equals_the_formula(coeffs):
     from fmus.hydro.state_space import StateSpaceRadiation
     ss = StateSpaceRadiation.from_coefficients(coeffs["modal"])

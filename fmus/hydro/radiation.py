@@ -20,6 +20,17 @@ velocity over each step (e.g. (w_n+1 - w_n) / dt) or its midpoint value
 it is second order, O((omega dt)^2); with the end-of-step value it is a
 time shift of dt / 2 (relative error ~ omega dt / 2).
 
+With a constant step the sum is F_n = - sum_{m<C} W_m v_{n-m} over the C = T_mem/dt
+most recent intervals.  One (n, C n) product per step reads all n^2 C weights every step
+(1.2 MB for 8 dofs and 2400 steps of memory: bound by the cache, ~35 us).  Where that
+product is large (n^2 C >= BLOCK_MIN_MACS) the forces go in blocks of B = BLOCK_STEPS
+steps: at the first step of a block the parts of its B forces that the velocities known
+then make (the *far* parts) are one correlation of the velocity window with the weights,
+done by FFT on N >= C + B points (O(N log N) instead of O(B n^2 C)); each step of the
+block adds its *near* part, the terms of the b < B velocities that came since (an
+(n, b n) product).  The same sum grouped differently: the forces agree with the one
+product per step to ~1e-15 of their maximum (tests/test_fast_paths.py).
+
 :class:`HydroModel` combines the excitation of a wave field with the memory
 force, and optionally (``hydro_side=True``) the infinite-frequency added mass
 and hydrostatic terms:
@@ -41,10 +52,29 @@ LOG = logging.getLogger(__name__)
 
 #: radiation models of HydroModel
 RADIATION_MODELS = ("convolution", "state_space")
-#: bases of at least this many dofs take the far part of the convolution in blocks (below)
-BLOCK_MIN_DOFS = 16
-#: steps per block: the far part of the next BLOCK_STEPS forces in one matrix product
-BLOCK_STEPS = 16
+#: the convolution takes the far parts of its forces in blocks (below) when one step's
+#: product has at least this many multiply-adds (n^2 C; below it the plain product is as
+#: fast: measured break-even ~1.6e4 for n = 2 and n = 8)
+BLOCK_MIN_MACS = 32768
+#: steps per block: the far parts of the next BLOCK_STEPS forces by one FFT correlation
+#: (128: 5 us a step for the far parts + 4 us for the near part, n = 8, C = 2401)
+BLOCK_STEPS = 128
+
+
+def _fast_length(n: int) -> int:
+    """The smallest 2^a 3^b 5^c >= n (an FFT length pocketfft handles fast)."""
+    best = 1 << max(n - 1, 0).bit_length()
+    p5 = 1
+    while p5 < best:
+        p35 = p5
+        while p35 < best:
+            m = p35
+            while m < n:
+                m *= 2
+            best = min(best, m)
+            p35 *= 3
+        p5 *= 5
+    return best
 
 
 class RadiationError(ValueError):
@@ -125,7 +155,8 @@ class RadiationMemory:
         self._ring_pos = 0
         self._count = 0         # steps since the last reset or set_state
         self._block = None      # (first step, far parts (B, n)) of the current block
-        self._X = getattr(self, "_X", None)     # the block's shifted windows (B, C n)
+        # ((dt, C, B), N, conj(rfft) of the weights) of the far parts; kept across resets
+        self._spectrum = getattr(self, "_spectrum", None)
 
     def get_state(self) -> dict:
         """Deep copy of the history (for iterative coupling: restore with :meth:`set_state`)."""
@@ -214,15 +245,17 @@ class RadiationMemory:
         self._start = start
 
     def _blocked(self, Wm, window, C, out):
-        """F_mem in blocks of B = BLOCK_STEPS steps (large bases, where the one product per
-        step is bound by reading the (n, C n) weights): at the first step of a block the
-        *far* parts of its B forces, the terms of the velocities known then, are one
-        matrix-matrix product that reads the weights once; each step adds its *near*
-        part, the b velocities that came since (an (n, b n) product).  The same sum,
-        grouped differently.  Blocks start only after B steps without a restored state
-        (an iterative scheme restores every step: one product per step then).
-        None: not in a block (the caller takes the one product)."""
-        n, B = self.n, BLOCK_STEPS
+        """F_mem in blocks of B steps (where one product per step is costly: n^2 C >=
+        BLOCK_MIN_MACS): at the first step of a block the *far* parts of its B forces,
+        the terms of the velocities known then, come from one FFT correlation of the
+        window with the weights (:meth:`_far_parts`); each later step of the block adds
+        its *near* part, the b velocities that came since (an (n, b n) product).  The
+        same sum, grouped differently (round-off ~1e-15 of max |F_mem|).  Blocks start
+        only after B steps without a restored state (an iterative scheme restores
+        every step: one product per step then).  None: not in a block (the caller
+        takes the one product)."""
+        n = self.n
+        B = min(BLOCK_STEPS, C)
         blk = self._block
         if blk is not None:
             b = self._count - blk[0]
@@ -233,19 +266,28 @@ class RadiationMemory:
                 return out
         if self._count < B:
             return None
-        # far parts of the forces of steps count .. count + B - 1: row b is the window
-        # shifted by b (its oldest b velocities dropped, b zero blocks at the new end)
-        X = self._X
-        if X is None or X.shape != (B, C * n):
-            X = self._X = np.zeros((B, C * n))
-        flat = window.reshape(-1)
-        for b in range(B):
-            X[b, :(C - b) * n] = flat[b * n:]
-            X[b, (C - b) * n:] = 0.0
-        far = X @ Wm.T                                         # (B, n)
+        far = self._far_parts(Wm, window, C, B)
         self._block = (self._count, far)
         np.negative(far[0], out=out)
         return out
+
+    def _far_parts(self, Wm, window, C, B):
+        """(B, n): row b = sum_s Wr[s] window[s + b] (window zero beyond its C rows), the
+        part of the force b steps ahead that the known velocities make; Wr[s] = the
+        weight block s of the chronological weight matrix.  A correlation, done as
+        irfft(conj(rfft(Wr)) rfft(window)) on N >= C + B points (no wrap-around)."""
+        dt = self._ring_dt
+        spec = self._spectrum
+        if spec is None or spec[0] != (dt, C, B):
+            n = self.n
+            N = _fast_length(C + B)
+            Wr = Wm[:, :C * n].reshape(n, C, n).transpose(1, 0, 2)      # (C, n, n)
+            G = np.conj(np.fft.rfft(Wr, n=N, axis=0))                   # (N/2 + 1, n, n)
+            spec = self._spectrum = ((dt, C, B), N, G)
+        _, N, G = spec
+        X = np.fft.rfft(window, n=N, axis=0)                            # (N/2 + 1, n)
+        Y = np.matmul(G, X[:, :, None])[:, :, 0]
+        return np.fft.irfft(Y, n=N, axis=0)[:B]
 
     def _fill_ring(self, dt, C):
         """The ring of the fast path from the history (its last C intervals of step dt)."""
@@ -317,7 +359,7 @@ class RadiationMemory:
                 pos = self._ring_pos
                 out = self._buf
                 window = self._ring[pos:pos + C]
-                if self.n >= BLOCK_MIN_DOFS:
+                if self.n * self.n * C >= BLOCK_MIN_MACS:
                     done = self._blocked(Wm, window, C, out)
                     if done is not None:
                         return done
