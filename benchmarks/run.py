@@ -97,29 +97,36 @@ def monolithic(case, structure, ds, omega, h, n_steps, radiation, memory_time):
     hy = HydroModel(coefficients(ds), wave, memory_time=memory_time, radiation=radiation)
     xs = list(case.x_sections)
     j = case.midship_section
+    # the calls the FMUs make: advance (no input checks) and outputs computed in place
     F_prev = hy.outputs()["F"]
+    F_new = hy.views["F"]
     st.set_force(F_prev)
-    out = st.outputs()
-    v_n = out["v"].copy()
+    st.update_outputs()
+    v_out, M_out = st.views["v"], st.views["M"]
+    v_n = v_out.copy()
     v_nm1 = v_n.copy()
+    vin = v_n.copy()
     M = np.empty(n_steps + 1)
-    M[0] = out["M"][j]
+    M[0] = M_out[j]
     t_h = t_s = 0.0
     pc = time.perf_counter
     t0 = pc()
     for n in range(n_steps):
-        vin = v_n if n == 0 else 1.5 * v_n - 0.5 * v_nm1
+        if n:
+            np.multiply(v_n, 1.5, out=vin)
+            vin -= 0.5 * v_nm1
         a = pc()
-        F_new = hy.step(vin, h)["F"]
+        hy.advance(vin, h)
         b = pc()
-        st.step(F_prev, h, F_end=F_new)
-        out = st.outputs()
+        st.advance(F_prev, h, F_new)
+        st.update_outputs()
         c = pc()
         t_h += b - a
         t_s += c - b
-        v_nm1, v_n = v_n, out["v"]
-        F_prev = F_new
-        M[n + 1] = out["M"][j]
+        v_nm1[:] = v_n
+        v_n[:] = v_out
+        F_prev[:] = F_new
+        M[n + 1] = M_out[j]
     total = pc() - t0
     return dict(seconds=total, steps_per_s=n_steps / total, hydro_ms=1e3 * t_h / n_steps,
                 structure_ms=1e3 * t_s / n_steps,
@@ -214,12 +221,12 @@ def per_call(p, structure, omega, h, n_steps, radiation, memory_time) -> dict:
             for o in gc.get_objects():
                 if hasattr(type(o), "_make_plan") and hasattr(o, "do_step"):
                     name = "hydro" if hasattr(o, "model") else "structure"
-                    for m in ("do_step", "get_real", "set_real", "_publish"):
+                    for m in ("do_step", "get_real", "set_real"):
                         wrap(o, m, f"fmu {name} {m}")
                     core = getattr(o, "core", None) or getattr(o, "model", None)
-                    wrap(core, "step", f"core {name} step")
+                    wrap(core, "advance", f"core {name} step")
                     if name == "structure":
-                        wrap(core, "outputs", f"core {name} outputs")
+                        wrap(core, "update_outputs", f"core {name} outputs")
     cosimulation(p, structure, omega, h, n_steps, radiation, memory_time, master_class=Timed)
     out = {k: 1e6 * v / n_steps for k, v in sorted(acc.items())}
     calls = sum(v for k, v in out.items() if k.startswith("master ") and "fmi2" in k)

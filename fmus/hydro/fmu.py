@@ -99,6 +99,11 @@ class HydroSlave(HydroelasticSlave):
             raise ModelError(str(err)) from err
         if self.hydro_side:
             self.model.A_inf = self.added_mass_scale * self.model.A_inf
+        if self.fk is None:
+            # the output variables are the model's own output arrays (views of its y): a
+            # step computes them in place, nothing is copied
+            for name in OUTPUTS[:3]:
+                setattr(self, name, self.model.views[name])
         self._publish(self.model.outputs(), self.w)
 
     def _diffraction_only(self, coefficients):
@@ -129,14 +134,33 @@ class HydroSlave(HydroelasticSlave):
     def step(self, current_time, step_size):
         if self.model is None:
             raise ModelError("doStep before initialisation ended")
+        if self.fk is None:                # linear: the outputs computed in place
+            model = self.model
+            # the inputs refused before the state moves (one sum each)
+            if not math.isfinite(np.add.reduce(self.v)):
+                check_finite("v", self.v)
+            if self.hydro_side:
+                check_finite("w", self.w)
+                check_finite("a", self.a)
+                model.advance(self.v, step_size, self.w, self.a)
+            else:
+                model.advance(self.v, step_size)
+            y = model.y
+            if not math.isfinite(np.add.reduce(y)):     # one sum
+                self._non_finite()
+            self.eta = float(y[self.n])
+            return
         v = check_finite("v", self.v)
         w = check_finite("w", self.w) if self.hydro_side else None
         a = check_finite("a", self.a) if self.hydro_side else None
         out = self.model.step(v, step_size, w, a)
-        if self.fk is None:
-            self._publish(out)
-        else:
-            self._publish(out, self._hull_position(v, step_size))
+        self._publish(out, self._hull_position(v, step_size))
+
+    def _non_finite(self):
+        """Raise ModelError naming the non-finite output of a step."""
+        check_outputs(self, OUTPUTS[:3])
+        if not math.isfinite(self.model.y[self.n]):
+            raise ModelError("output eta became non-finite")
 
     def _hull_position(self, v, h):
         """The interface displacements at the end of the step from the step means w, v, a

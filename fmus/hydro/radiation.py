@@ -334,9 +334,14 @@ class RadiationMemory:
 
     def force(self) -> np.ndarray:
         """F_mem (n,) at the end of the last interval (0 before any step)."""
+        return self.force_view().copy()
+
+    def force_view(self) -> np.ndarray:
+        """:meth:`force` without the copy: the model's own array, valid until the next
+        step (read, do not keep)."""
         if self._force is None:
             self._force = self._compute_force()
-        return self._force.copy()
+        return self._force
 
     def _compute_force(self) -> np.ndarray:
         m = self._end - self._start
@@ -450,8 +455,15 @@ class HydroModel:
         """Back to rest at the start time."""
         self.time = self.start_time
         self.memory.reset()
-        self._w = np.zeros(self.n)
-        self._a = np.zeros(self.n)
+        n = self.n
+        self._w = np.zeros(n)
+        self._a = np.zeros(n)
+        # the outputs, computed in place: y = [F_exc, eta, F_rad, F] (views below)
+        self.y = np.zeros(3 * n + 1)
+        self._exc_eta = self.y[:n + 1]
+        self.views = dict(F_exc=self.y[:n], F_rad=self.y[n + 1:2 * n + 1],
+                          F=self.y[2 * n + 1:])
+        self._update()
 
     def get_state(self) -> dict:
         return {"time": self.time, "memory": self.memory.get_state(),
@@ -460,8 +472,9 @@ class HydroModel:
     def set_state(self, state: dict) -> None:
         self.time = float(state["time"])
         self.memory.set_state(state["memory"])
-        self._w = np.array(state["w"], dtype=float, copy=True)
-        self._a = np.array(state["a"], dtype=float, copy=True)
+        self._w[:] = state["w"]
+        self._a[:] = state["a"]
+        self._update()
 
     def _vec(self, name, x):
         if not (type(x) is np.ndarray and x.ndim == 1 and x.dtype == np.float64):
@@ -477,22 +490,46 @@ class HydroModel:
                 raise RadiationError("hydro_side model: step() needs the displacements w and "
                                      "accelerations a as well as v")
         if w is not None:
-            self._w = self._vec("w", w)
+            w = self._vec("w", w)
         if a is not None:
-            self._a = self._vec("a", a)
+            a = self._vec("a", a)
         v, dt = check_step_input(self._vec("v", v), dt, self.n, self._error)
+        self.advance(v, dt, w, a)
+        return self._copies()
+
+    def advance(self, v, dt: float, w=None, a=None) -> None:
+        """:meth:`step` without the input checks and the copies: the outputs are computed
+        into ``y`` (``views``: F, F_exc, F_rad; eta = y[n]).  v, w, a: float (n,) arrays,
+        dt > 0 (the Hydro FMU checks the outputs instead, one sum, and names a non-finite
+        input only then)."""
+        if w is not None:
+            self._w[:] = w
+        if a is not None:
+            self._a[:] = a
         self.memory.advance(v, dt)
         self.time += dt
-        return self.outputs()
+        self._update()
+
+    def _update(self):
+        """The outputs at the current time, into ``y``."""
+        views = self.views
+        if self.excitation is None:
+            self._exc_eta[:] = 0.0
+        else:                  # the wave sum once for the force and the elevation
+            self.excitation.with_elevation(self.time, self._exc_eta)
+        F_rad = views["F_rad"]
+        F_rad[:] = self.memory.force_view()
+        if self.hydro_side:           # (F_mem - A_inf a) - C w: the order of before
+            F_rad -= self.A_inf @ self._a
+            F_rad -= self.C @ self._w
+        np.add(views["F_exc"], F_rad, out=views["F"])
+
+    def _copies(self) -> dict:
+        v = self.views
+        return {"time": self.time, "F": v["F"].copy(), "F_exc": v["F_exc"].copy(),
+                "F_rad": v["F_rad"].copy(), "eta": float(self.y[self.n])}
 
     def outputs(self) -> dict:
         """F, F_exc, F_rad (n,), eta (m at midship) and time at the current time."""
-        if self.excitation is None:
-            F_exc, eta = np.zeros(self.n), 0.0
-        else:                  # the wave sum once for the force and the elevation
-            F_exc, eta = self.excitation.with_elevation(self.time)
-        F_rad = self.memory.force()
-        if self.hydro_side:
-            F_rad = F_rad - self.A_inf @ self._a - self.C @ self._w
-        return {"time": self.time, "F": F_exc + F_rad, "F_exc": F_exc, "F_rad": F_rad,
-                "eta": eta}
+        self._update()
+        return self._copies()

@@ -509,3 +509,7 @@ class StateSpaceRadiation:
 
     def force(self) -> np.ndarray:
         return self._force.copy()
+
+    def force_view(self) -> np.ndarray:
+        """:meth:`force` without the copy (the model's own array: read, do not keep)."""
+        return self._force

@@ -135,15 +135,16 @@ class WaveField:
             np.sin(theta, out=theta)
         return out
 
-    def sum_at(self, tt: float, coef_ri: np.ndarray) -> np.ndarray:
+    def sum_at(self, tt: float, coef_ri: np.ndarray, out=None) -> np.ndarray:
         """r(t) Re{ sum_k coef_k e^{-i (omega_k t + phase_k)} } at one time t, with
         ``coef_ri`` = [Re coef; Im coef] (2 n_c, m) (:func:`real_coefficients`): one
-        real matrix-vector product on the cosines and sines, (m,)."""
+        real matrix-vector product on the cosines and sines, (m,) (into ``out``, a
+        contiguous float array, if given)."""
         cs = self._cs
         if cs is None:
             cs = self._cs = np.empty(2 * self.omegas.size)
         self._phasors(float(tt), cs)
-        val = cs @ coef_ri
+        val = cs @ coef_ri if out is None else np.dot(cs, coef_ri, out=out)
         val *= self._ramp_at(float(tt))
         return val
 
@@ -337,9 +338,10 @@ class ExcitationForce:
     def n_dof(self) -> int:
         return len(self.dofs)
 
-    def with_elevation(self, t: float):
-        """(F_exc (n_dof,), eta) at one time t: the wave sum evaluated once for both."""
-        val = self.wave.sum_at(t, self._with_eta)
+    def with_elevation(self, t: float, out=None):
+        """(F_exc (n_dof,), eta) at one time t: the wave sum evaluated once for both
+        (``out``: a contiguous (n_dof + 1,) array that receives [F_exc, eta])."""
+        val = self.wave.sum_at(t, self._with_eta, out)
         return val[:-1], float(val[-1])
 
     def __call__(self, t):

@@ -13,13 +13,19 @@ constant over each communication step (zero-order hold;
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from ..fmu_support import HydroelasticSlave, ModelError, check_outputs
+from ..fmu_support import HydroelasticSlave, ModelError, check_finite, check_outputs
 from ..variables import STRUCTURE
 from .basis import dof_units
 from .beam import beam_from_dict
 from .models import build_structure
+
+
+#: the output arrays of the adapter (views of the core's output array after initialisation)
+OUTPUTS = ("v", "w", "a", "M", "V", "q")
 
 
 class _StructureSlave(HydroelasticSlave):
@@ -64,34 +70,47 @@ class _StructureSlave(HydroelasticSlave):
         self.F_previous = self.F.copy()
         if np.any(self.q_start != 0):
             self.core.set_initial_modal(self.q_start)
-        self._publish()
+        # the output variables are the core's own output arrays (views of its y): a step
+        # computes them in place, nothing is copied
+        self.core.update_outputs()
+        views = self.core.views
+        for name in OUTPUTS[:-1]:
+            setattr(self, name, views[name])
+        self.q = views["q"][: self.n_modes]
+        self._check()
 
     def step(self, current_time, step_size):
         if self.core is None:
             raise ModelError("doStep before initialisation ended")
+        core, F = self.core, self.F
+        if not math.isfinite(np.add.reduce(F)):        # refused before the state moves
+            check_finite("F", F)
         if self.force_interpolation == 1:
-            self.core.step(self.F_previous, step_size, F_end=self.F)
+            core.advance(self.F_previous, step_size, F)
         else:
-            self.core.step(self.F, step_size)
-        self.F_previous = self.F.copy()
-        self._publish()
-        worst = float(np.max(np.abs(self.w))) if self.n else 0.0
-        if not worst <= self.deflection_limit:
-            raise ModelError(f"deflection |w| = {worst:.6g} m exceeds deflection_limit = "
-                             f"{self.deflection_limit} m at t = {current_time + step_size:.6g} s")
+            core.advance(F, step_size)
+        self.F_previous[:] = F
+        y = core.update_outputs()
+        if not math.isfinite(np.add.reduce(y)):      # one sum
+            self._check()
+        w = self.w
+        # |w| <= limit for all entries when sum(w^2) <= limit^2 (one product); else exactly
+        limit = self.deflection_limit
+        if not w @ w <= limit * limit:
+            worst = float(np.max(np.abs(w))) if self.n else 0.0
+            if not worst <= limit:
+                raise ModelError(f"deflection |w| = {worst:.6g} m exceeds deflection_limit = "
+                                 f"{self.deflection_limit} m at t = "
+                                 f"{current_time + step_size:.6g} s")
 
-    def _publish(self):
-        out = self.core.outputs()
-        for name in ("v", "w", "a", "M", "V"):
-            getattr(self, name)[:] = out[name]
-        self.q[:] = out["q"][: self.n_modes]
-        check_outputs(self, ("v", "w", "a", "M", "V", "q"))
+    def _check(self):
+        check_outputs(self, OUTPUTS)
 
     def core_state(self):
         if self.core is None:
             return None
         return dict(core=self.core.get_state(), F_previous=self.F_previous.copy(),
-                    out={k: getattr(self, k).copy() for k in ("v", "w", "a", "M", "V", "q")})
+                    out={k: getattr(self, k).copy() for k in OUTPUTS})
 
     def set_core_state(self, state):
         if state is None or self.core is None:

@@ -76,6 +76,25 @@ class StructureModel:
     def n_dof(self) -> int:
         return self.basis.n_dof
 
+    def _output_buffer(self, sizes):
+        """``y``: all outputs in one array, and ``views``: name -> its slice of y."""
+        self.y = np.zeros(sum(n for _, n in sizes))
+        self.views, start = {}, 0
+        for name, n in sizes:
+            self.views[name] = self.y[start:start + n]
+            start += n
+
+    def outputs(self) -> dict:
+        """v, w, a, M, V, q now (views of one new array; :meth:`update_outputs` computes
+        them into the model's own ``y``)."""
+        self._fused()
+        y = self.update_outputs().copy()
+        out, start = {}, 0
+        for name, view in self.views.items():
+            out[name] = y[start:start + view.size]
+            start += view.size
+        return out
+
     # --- time domain ---------------------------------------------------------
     def check_force(self, F):
         if not (type(F) is np.ndarray and F.dtype == np.float64):
@@ -216,6 +235,7 @@ class ModalStructure(StructureModel):
             names = ("v", "w", "a", "M", "V", "q")
             self._ops = (np.ascontiguousarray(psi.T @ self.T.T), O,
                          [(k, slice(cuts[i], cuts[i + 1])) for i, k in enumerate(names)])
+            self._output_buffer([(k, cuts[i + 1] - cuts[i]) for i, k in enumerate(names)])
         return self._ops
 
     def section_loads(self, q, qd=None, qdd=None, F_total=None):
@@ -235,13 +255,18 @@ class ModalStructure(StructureModel):
 
     def step(self, F, h, F_end=None):
         """Advance h; F held over the step (or ramped to F_end)."""
+        F = self.check_force(F)
+        self.advance(F, h, None if F_end is None else self.check_force(F_end))
+
+    def advance(self, F, h, F_end=None):
+        """:meth:`step` without the input checks (F, F_end: float (n_dof,) arrays)."""
         PT = self._fused()[0]
         p0, p1 = self._slots
-        np.dot(PT, self.check_force(F), out=p0)
+        np.dot(PT, F, out=p0)
         if F_end is None:
             p1[:] = p0
         else:
-            np.dot(PT, self.check_force(F_end), out=p1)
+            np.dot(PT, F_end, out=p1)
         self.stepper.advance(h)
 
     def set_force(self, F):
@@ -274,12 +299,11 @@ class ModalStructure(StructureModel):
             qd[: len(qd0)] = qd0
         self.set_initial(q, qd)
 
-    def outputs(self):
-        """v, w, a, M, V, q now: one product of the fused operator on the state and load
-        (views of one new array)."""
-        _, O, cuts = self._fused()
-        y = O @ self.stepper._x
-        return {k: y[c] for k, c in cuts}
+    def update_outputs(self) -> np.ndarray:
+        """v, w, a, M, V, q now into ``y`` (``views``): one product of the fused operator
+        on the state and load."""
+        O = self._fused()[1]
+        return np.dot(O, self.stepper._x, out=self.y)
 
     def get_state(self):
         return (self.stepper.get_state(), self._p.copy())
@@ -433,22 +457,28 @@ class FEStructure(StructureModel):
         """The w-dofs (T^T F is a scatter, T x a gather) and two work vectors (n_dof),
         built once."""
         if getattr(self, "_ops", None) is None:
-            nd = self.fe.n_dof
+            nd, nn, ns = self.fe.n_dof, self.fe.n_nodes, self.x_sections.size
             self._ops = (np.asarray(self.fe.w_dofs, dtype=np.intp), np.zeros(nd),
                          np.zeros(nd))
+            self._output_buffer([("v", nn), ("w", nn), ("a", nn), ("M", ns), ("V", ns),
+                                 ("q", self._dry_modes()[0].shape[1])])
         return self._ops
 
     def step(self, F, h, F_end=None):
-        w_dofs, F0q, F1q = self._fused()
         F = self.check_force(F)
-        F1 = F if F_end is None else self.check_force(F_end)
+        self.advance(F, h, None if F_end is None else self.check_force(F_end))
+
+    def advance(self, F, h, F_end=None):
+        """:meth:`step` without the input checks (F, F_end: float (n_dof,) arrays)."""
+        w_dofs, F0q, F1q = self._fused()
+        F1 = F if F_end is None else F_end
         F0q[w_dofs] = F                     # T^T F: the forces on the w-dofs
         F1q[w_dofs] = F1
         self.newmark.step(F0q, F1q, h)
-        self._F = F1
+        self._F[:] = F1
 
     def set_force(self, F):
-        self._F = self.check_force(F)
+        self._F = self.check_force(F).copy()
         self.newmark.a = self.newmark.consistent_acceleration(self.T.T @ self._F)
 
     def set_initial(self, d0, v0=None):
@@ -460,13 +490,18 @@ class FEStructure(StructureModel):
         nm = self.newmark
         return nm.d, nm.v, nm.a
 
-    def outputs(self):
-        """v, w, a, M, V, q now (T x as a gather of the w-dofs: the same numbers)."""
+    def update_outputs(self) -> np.ndarray:
+        """v, w, a, M, V, q now into ``y`` (``views``; T x as a gather of the w-dofs: the
+        same numbers)."""
         w_dofs = self._fused()[0]
         d, v, a = self.state_vectors()
-        aw = a[w_dofs]
-        M, V = self._section_loads_w(d, v, a, aw, self._F)
-        return dict(v=v[w_dofs], w=d[w_dofs], a=aw, M=M, V=V, q=self.modal_amplitudes())
+        out = self.views
+        np.take(v, w_dofs, out=out["v"])
+        np.take(d, w_dofs, out=out["w"])
+        aw = np.take(a, w_dofs, out=out["a"])
+        out["M"][:], out["V"][:] = self._section_loads_w(d, v, a, aw, self._F)
+        np.dot(self._dry_modes()[1], d, out=out["q"])
+        return self.y
 
     def _section_loads_w(self, q, qd, qdd, qdd_w, F_total):
         """:meth:`section_loads` with T qdd given (the same arithmetic)."""
@@ -505,7 +540,7 @@ class FEStructure(StructureModel):
 
     def set_state(self, state):
         self.newmark.set_state(state[0])
-        self._F = state[1].copy()
+        self._F[:] = state[1]
 
 
 def rayleigh_fit(psi, omega, elastic, M_el, K, zeta):
