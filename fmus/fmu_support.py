@@ -241,7 +241,9 @@ class HydroelasticSlave(Fmi2Slave):
         [(position, parameter)], runs) of one get or set of the value references vrs;
         runs: None, or the (attribute, first index, end index, first position, end
         position, None) of each slice of an array and the (None, 0, 0, position,
-        position + 1, variable) of each scalar, in the order of vrs (Real only)."""
+        position + 1, variable) of each scalar, in the order of vrs (Real only); in a
+        get's plan each run is (view of the array slice, None) or (None, variable)
+        (:meth:`bind_arrays` drops the plans when it rebinds an array)."""
         groups, other, params, bad = {}, [], [], []
         for pos, vr in enumerate(vrs):
             var = self.vars.get(vr)
@@ -283,15 +285,31 @@ class HydroelasticSlave(Fmi2Slave):
             runs.sort(key=lambda r: r[3])
             if len(runs) > 16:       # scattered: the index arrays are cheaper
                 runs = None
+            elif not setting:        # a get reads each run through its view, made once
+                runs = [(getattr(self, r[0])[r[1]:r[2]], None) if r[5] is None
+                        else (None, r[5]) for r in runs]
         return why, arrays, other, params, runs
+
+    def bind_arrays(self, arrays):
+        """Make the array variables ``name`` the given float arrays (the model's own output
+        arrays, updated in place: nothing to copy per step).  The exchange plans, which
+        hold views of the old arrays, are dropped."""
+        for name, values in arrays.items():
+            old = getattr(self, name)
+            if not (isinstance(values, np.ndarray) and values.dtype == np.float64
+                    and values.shape == old.shape):
+                raise ModelError(f"{self.modelName}: bind_arrays({name}): needs a float array "
+                                 f"of shape {old.shape}")
+            setattr(self, name, values)
+        self._plans.clear()
 
     def _get(self, vrs, kind):
         why, arrays, other, _, runs = self._plan(vrs, kind, False)
         if runs is not None:
             out = []
-            for attr, i0, i1, _, _, var in runs:
+            for view, var in runs:
                 if var is None:
-                    out += getattr(self, attr)[i0:i1].tolist()
+                    out += view.tolist()
                 else:
                     out.append(float(var.getter()))
             return out
@@ -467,11 +485,17 @@ class HydroelasticSlave(Fmi2Slave):
         return True
 
     def do_step(self, current_time, step_size):
-        # the hot path first: nothing is formatted unless the step is refused
+        # the hot path first (the body of _take_step inline): nothing is formatted unless
+        # the step is refused
         if (self._mode == STEPPING and not self._refused and not self._failed
                 and step_size > 0 and math.isfinite(step_size)
                 and abs(current_time - self._time) <= TIME_TOLERANCE * max(1.0, abs(current_time))):
-            return self._take_step(current_time, step_size)
+            try:
+                self.step(current_time, step_size)
+            except Exception as err:  # noqa: BLE001
+                return self._fail(f"doStep at t = {current_time:.6g}", err)
+            self._time += step_size
+            return True
         return self._do_step_checked(current_time, step_size)
 
     def _take_step(self, current_time, step_size):

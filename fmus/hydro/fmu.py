@@ -102,8 +102,7 @@ class HydroSlave(HydroelasticSlave):
         if self.fk is None:
             # the output variables are the model's own output arrays (views of its y): a
             # step computes them in place, nothing is copied
-            for name in OUTPUTS[:3]:
-                setattr(self, name, self.model.views[name])
+            self.bind_arrays({name: self.model.views[name] for name in OUTPUTS[:3]})
         self._publish(self.model.outputs(), self.w)
 
     def _diffraction_only(self, coefficients):

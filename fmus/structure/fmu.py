@@ -74,9 +74,8 @@ class _StructureSlave(HydroelasticSlave):
         # computes them in place, nothing is copied
         self.core.update_outputs()
         views = self.core.views
-        for name in OUTPUTS[:-1]:
-            setattr(self, name, views[name])
-        self.q = views["q"][: self.n_modes]
+        self.bind_arrays(dict({name: views[name] for name in OUTPUTS[:-1]},
+                              q=views["q"][: self.n_modes]))
         self._check()
 
     def step(self, current_time, step_size):
