@@ -397,6 +397,7 @@ class StateSpaceRadiation:
             raise StateSpaceError(f"state-space model is not stable: max Re(pole) = "
                                   f"{np.max(lam.real):.3g} 1/s")
         self.A, self.B, self.C = A, B, C
+        self._minus_C = -C                  # F_mem = (-C) x: the same numbers as -(C x)
         self.n, self.order = B.shape[1], r
         self.info = dict(info or {})
         self._disc = {}
@@ -461,6 +462,8 @@ class StateSpaceRadiation:
         self._xn = np.zeros(r)              # the new state, swapped with x after the step
         self._t = np.zeros(max(r - 1, 0))   # band products
         self._g = np.zeros(r)               # Gamma v
+        # the band views of the two state arrays (they swap every step): x -> (x[1:], x[:-1])
+        self._bands = {id(a): (a[1:], a[:-1]) for a in (self.x, self._xn)}
 
     def get_state(self) -> dict:
         return {"x": self.x.copy(), "elapsed": self.elapsed}
@@ -493,19 +496,20 @@ class StateSpaceRadiation:
         if isinstance(Phi, tuple):          # block-diagonal: three bands
             d0, up, lo = Phi
             t = self._t
+            x_next, x_prev = self._bands[id(x)]          # x[1:], x[:-1]
+            xn_next, xn_prev = self._bands[id(xn)]
             np.multiply(d0, x, out=xn)
-            np.multiply(up, x[1:], out=t)
-            xn[:-1] += t
-            np.multiply(lo, x[:-1], out=t)
-            xn[1:] += t
+            np.multiply(up, x_next, out=t)               # xn[:-1] += up x[1:]
+            xn_prev += t
+            np.multiply(lo, x_prev, out=t)               # xn[1:] += lo x[:-1]
+            xn_next += t
         else:
             np.dot(Phi, x, out=xn)
         np.dot(Gam, v, out=self._g)
         xn += self._g
         self.x, self._xn = xn, x
         self.elapsed += dt
-        np.dot(self.C, xn, out=self._force)
-        np.negative(self._force, out=self._force)
+        np.dot(self._minus_C, xn, out=self._force)
 
     def force(self) -> np.ndarray:
         return self._force.copy()
