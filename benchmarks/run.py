@@ -15,19 +15,22 @@ extrapolation), in a subprocess of its own (``--one``, OpenBLAS one thread):
   co-simulation's (max |dM| / max |M|, to be below 1e-3).  It is the yardstick of
   both rows (convolution, state space) of its structure.
 * **same cores** (``monolithic``): the FMUs' physics cores stepped directly in the
-  co-simulation default's order (its VBM equals the co-simulation's to round-off);
-  timers around the hydro and structure calls give the cores' cost per step.
+  co-simulation default's order, by the calls the FMUs make (``advance``,
+  ``update_outputs``; its VBM equals the co-simulation's to round-off); timers around
+  the hydro and structure calls give the cores' cost per step.
 * **co-simulation**: the FMUs through the master (``orchestrator.master.run``),
   defaults, and with the fastest options (``record_every = 10``: the outputs that
   only feed the recorder are read on the recorded steps only); the stepping phase is
-  timed from the master's progress callback (first to last call).  FMI exchange +
-  master per step = co-simulation step - hydro core - structure core.
+  timed from the master's progress callback.  FMI exchange + master per step =
+  co-simulation step - hydro core - structure core.  Rates are marginal: the first
+  ``WARM_UP`` (10 %) of each run's steps are not timed (the lazy set-up of the
+  convolution weights, its first unblocked steps); the plain script has none.
 * the four runs are repeated in turn (3 rounds; ``--quick``: 1) and the medians
   reported, the ratios and the FMI + master cost round by round (a shared machine
   drifts).
 * **per call** (``--one`` with an instrumented master): the master's set / doStep /
   get of each FMU and, inside the FMUs, the adapters' Python (pythonfmu's methods,
-  ``fmu_support`` and the FMU classes' ``_publish``) and the cores, in us per step:
+  ``fmu_support``, the FMU classes' ``step``) and the cores, in us per step:
   where each microsecond of the exchange goes (``per_call``).
 * peak memory: ``ru_maxrss`` of the subprocess.
 
@@ -82,6 +85,9 @@ def _maxrss_mb() -> float:
 # --------------------------------------------------------------------------
 DT = 0.05
 MEMORY = 120.0          # the shipped databases' IRF length (and the cases' memory_time)
+#: the share of each run's first steps left out of its timing (marginal rates: the lazy
+#: set-up of the convolution weights and its first BLOCK_STEPS unblocked steps excluded)
+WARM_UP = 0.1
 
 
 def monolithic(case, structure, ds, omega, h, n_steps, radiation, memory_time):
@@ -110,8 +116,11 @@ def monolithic(case, structure, ds, omega, h, n_steps, radiation, memory_time):
     M[0] = M_out[j]
     t_h = t_s = 0.0
     pc = time.perf_counter
+    warm = int(WARM_UP * n_steps)          # marginal rates: the first steps not timed
     t0 = pc()
     for n in range(n_steps):
+        if n == warm:
+            t0, t_h, t_s = pc(), 0.0, 0.0
         if n:
             np.multiply(v_n, 1.5, out=vin)
             vin -= 0.5 * v_nm1
@@ -128,13 +137,15 @@ def monolithic(case, structure, ds, omega, h, n_steps, radiation, memory_time):
         F_prev[:] = F_new
         M[n + 1] = M_out[j]
     total = pc() - t0
-    return dict(seconds=total, steps_per_s=n_steps / total, hydro_ms=1e3 * t_h / n_steps,
-                structure_ms=1e3 * t_s / n_steps,
-                loop_ms=1e3 * (total - t_h - t_s) / n_steps), M
+    timed = n_steps - warm
+    return dict(seconds=total, steps_per_s=timed / total, hydro_ms=1e3 * t_h / timed,
+                structure_ms=1e3 * t_s / timed,
+                loop_ms=1e3 * (total - t_h - t_s) / timed), M
 
 
 class _Clock:
-    """Progress callback: times the master's stepping phase (first to last call)."""
+    """Progress callback: times the master's stepping phase (from the first call at or
+    after WARM_UP of the steps to the last)."""
 
     def __init__(self, n_steps):
         self.first = self.last = None
@@ -142,6 +153,8 @@ class _Clock:
         self.n = n_steps
 
     def __call__(self, fraction):
+        if fraction < WARM_UP:
+            return
         now = time.perf_counter()
         if self.first is None:
             self.first, self.f_first = now, fraction
