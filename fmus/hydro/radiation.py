@@ -154,6 +154,7 @@ class RadiationMemory:
         self._ring_dt = None
         self._ring_pos = 0
         self._count = 0         # steps since the last reset or set_state
+        self._restored = False  # set_state since the last reset: blocks wait B steps
         self._block = None      # (first step, far parts (B, n)) of the current block
         # ((dt, C, B), N, conj(rfft) of the weights) of the far parts; kept across resets
         self._spectrum = getattr(self, "_spectrum", None)
@@ -177,6 +178,7 @@ class RadiationMemory:
         self._start, self._end = 0, V.shape[0]
         self.elapsed = float(state["elapsed"])
         self._reset_caches()
+        self._restored = True
         m = self._end
         run = m - 1
         while run > 0 and self._D[run - 1] == self._D[m - 1]:
@@ -251,9 +253,10 @@ class RadiationMemory:
         window with the weights (:meth:`_far_parts`); each later step of the block adds
         its *near* part, the b velocities that came since (an (n, b n) product).  The
         same sum, grouped differently (round-off ~1e-15 of max |F_mem|).  Blocks start
-        only after B steps without a restored state (an iterative scheme restores
-        every step: one product per step then).  None: not in a block (the caller
-        takes the one product)."""
+        at the first step after a reset, but after a restored state only once B steps
+        have passed without another (an iterative scheme restores every step: one
+        product per step then).  None: not in a block (the caller takes the one
+        product)."""
         n = self.n
         B = min(BLOCK_STEPS, C)
         blk = self._block
@@ -264,7 +267,7 @@ class RadiationMemory:
                 out += blk[1][b]
                 np.negative(out, out=out)
                 return out
-        if self._count < B:
+        if self._restored and self._count < B:
             return None
         far = self._far_parts(Wm, window, C, B)
         self._block = (self._count, far)
