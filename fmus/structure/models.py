@@ -454,14 +454,32 @@ class FEStructure(StructureModel):
         self._F = np.zeros(self.fe.n_nodes)
 
     def _fused(self):
-        """The w-dofs (T^T F is a scatter, T x a gather) and two work vectors (n_dof),
-        built once."""
+        """The w-dofs (T^T F is a scatter), two work vectors (n_dof) and the outputs'
+        operators, built once (and after set_sections): y = [v, w, a, M, V, q] =
+        O_x [d, v, a] + O_F F, the gathers T x, the section loads of
+        :meth:`section_loads` with F_all = F - A_inf T a, and the dry-mode projection."""
         if getattr(self, "_ops", None) is None:
             nd, nn, ns = self.fe.n_dof, self.fe.n_nodes, self.x_sections.size
-            self._ops = (np.asarray(self.fe.w_dofs, dtype=np.intp), np.zeros(nd),
-                         np.zeros(nd))
+            proj = self._dry_modes()[1]
+            nq = proj.shape[0]
+            w_dofs = np.asarray(self.fe.w_dofs, dtype=np.intp)
+            Ox = np.zeros((3 * nn + 2 * ns + nq, 3 * nd))
+            OF = np.zeros((Ox.shape[0], nn))
+            rows = np.arange(nn)
+            for k in range(3):                          # v, w, a = T v, T d, T a
+                Ox[k * nn + rows, (1, 0, 2)[k] * nd + w_dofs] = 1.0
+            Ainf_T = self.added_mass_inf @ self.T       # F_all = F - Ainf_T a
+            for r, (MF, Md, Ma, Mv) in enumerate(((self._MF, self._Md, self._Ma, self._Mv),
+                                                  (self._VF, self._Vd, self._Va, self._Vv))):
+                sec = slice(3 * nn + r * ns, 3 * nn + (r + 1) * ns)
+                Ox[sec, :nd] = Md
+                Ox[sec, nd:2 * nd] = Mv
+                Ox[sec, 2 * nd:] = Ma - MF @ Ainf_T
+                OF[sec] = MF
+            Ox[3 * nn + 2 * ns:, :nd] = proj
+            self._ops = (w_dofs, np.zeros(nd), np.zeros(nd), Ox, OF, np.zeros(Ox.shape[0]))
             self._output_buffer([("v", nn), ("w", nn), ("a", nn), ("M", ns), ("V", ns),
-                                 ("q", self._dry_modes()[0].shape[1])])
+                                 ("q", nq)])
         return self._ops
 
     def step(self, F, h, F_end=None):
@@ -470,7 +488,7 @@ class FEStructure(StructureModel):
 
     def advance(self, F, h, F_end=None):
         """:meth:`step` without the input checks (F, F_end: float (n_dof,) arrays)."""
-        w_dofs, F0q, F1q = self._fused()
+        w_dofs, F0q, F1q = self._fused()[:3]
         F1 = F if F_end is None else F_end
         F0q[w_dofs] = F                     # T^T F: the forces on the w-dofs
         F1q[w_dofs] = F1
@@ -491,24 +509,12 @@ class FEStructure(StructureModel):
         return nm.d, nm.v, nm.a
 
     def update_outputs(self) -> np.ndarray:
-        """v, w, a, M, V, q now into ``y`` (``views``; T x as a gather of the w-dofs: the
-        same numbers)."""
-        w_dofs = self._fused()[0]
-        d, v, a = self.state_vectors()
-        out = self.views
-        np.take(v, w_dofs, out=out["v"])
-        np.take(d, w_dofs, out=out["w"])
-        aw = np.take(a, w_dofs, out=out["a"])
-        out["M"][:], out["V"][:] = self._section_loads_w(d, v, a, aw, self._F)
-        np.dot(self._dry_modes()[1], d, out=out["q"])
+        """v, w, a, M, V, q now into ``y`` (``views``): the fused operators of
+        :meth:`_fused` on the state [d, v, a] and the load (two products)."""
+        _, _, _, Ox, OF, work = self._fused()
+        np.dot(Ox, self.newmark._x, out=self.y)
+        self.y += np.dot(OF, self._F, out=work)
         return self.y
-
-    def _section_loads_w(self, q, qd, qdd, qdd_w, F_total):
-        """:meth:`section_loads` with T qdd given (the same arithmetic)."""
-        F_all = F_total - self.added_mass_inf @ qdd_w
-        M = self._MF @ F_all + self._Md @ q + self._Ma @ qdd + self._Mv @ qd
-        V = self._VF @ F_all + self._Vd @ q + self._Va @ qdd + self._Vv @ qd
-        return M, V
 
     def _dry_modes(self):
         if self._dry is None:
