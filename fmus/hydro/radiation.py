@@ -519,7 +519,7 @@ class HydroModel:
         if self.excitation is None:
             self._exc_eta[:] = 0.0
         else:                  # the wave sum once for the force and the elevation
-            self.excitation.with_elevation(self.time, self._exc_eta)
+            self.excitation.with_elevation_into(self.time, self._exc_eta)
         F_rad = views["F_rad"]
         F_rad[:] = self.memory.force_view()
         if self.hydro_side:           # (F_mem - A_inf a) - C w: the order of before

@@ -145,7 +145,9 @@ class WaveField:
             cs = self._cs = np.empty(2 * self.omegas.size)
         self._phasors(float(tt), cs)
         val = cs @ coef_ri if out is None else np.dot(cs, coef_ri, out=out)
-        val *= self._ramp_at(float(tt))
+        r = self._ramp_at(float(tt))
+        if r != 1.0:                 # (after the ramp: x * 1.0 = x, the multiply skipped)
+            val *= r
         return val
 
     def _sum(self, t, coef):
@@ -338,11 +340,15 @@ class ExcitationForce:
     def n_dof(self) -> int:
         return len(self.dofs)
 
-    def with_elevation(self, t: float, out=None):
-        """(F_exc (n_dof,), eta) at one time t: the wave sum evaluated once for both
-        (``out``: a contiguous (n_dof + 1,) array that receives [F_exc, eta])."""
-        val = self.wave.sum_at(t, self._with_eta, out)
+    def with_elevation(self, t: float):
+        """(F_exc (n_dof,), eta) at one time t: the wave sum evaluated once for both."""
+        val = self.wave.sum_at(t, self._with_eta)
         return val[:-1], float(val[-1])
+
+    def with_elevation_into(self, t: float, out: np.ndarray) -> None:
+        """:meth:`with_elevation` into ``out``, a contiguous (n_dof + 1,) float array that
+        receives [F_exc, eta]."""
+        self.wave.sum_at(t, self._with_eta, out)
 
     def __call__(self, t):
         """F_exc at t: shape (n_dof,) for a scalar t, (len(t), n_dof) for an array."""
