@@ -315,6 +315,59 @@ def test_sliced_get_and_set_plans_equal_the_index_path(coupled_fmus):
         r.close()
 
 
+@pytest.mark.parametrize("which", ["structure", "hydro"])
+def test_outputs_in_place_are_read_fresh_after_initialisation(coupled_fmus, which):
+    """The output variables become views of the core's output array when initialisation
+    ends: a get plan made before (in initialisation mode, on the start arrays) is dropped,
+    and each get after a step reads that step's values (against the core's own arrays;
+    F = F_exc + F_rad and a moving wave / a loaded beam)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    path = coupled_fmus["modal"][which]
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    names = [v.name for v in md.modelVariables if v.causality == "output"]
+    refs = [vr[k] for k in names]
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="i")
+    fmu.instantiate()
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        if which == "hydro":
+            fmu.setReal([vr["wave_frequency"], vr["ramp_time"]], [0.5, 0.0])
+        before = fmu.getReal(refs)                   # a plan on the start arrays
+        fmu.exitInitializationMode()
+        inp = [vr[f"{'F' if which == 'structure' else 'v'}[{i}]"] for i in range(1, 9)]
+        got = []
+        for k in range(3):
+            fmu.setReal(inp, list(np.arange(1.0, 9.0) * (1e6 if which == "structure"
+                                                         else 0.01)))
+            fmu.doStep(0.05 * k, 0.05)
+            got.append(np.array(fmu.getReal(refs)))
+        assert not np.array_equal(got[-1], before) and not np.array_equal(got[-1], got[-2])
+        out = dict(zip(names, got[-1]))
+        if which == "hydro":
+            for i in range(1, 9):
+                assert out[f"F[{i}]"] == out[f"F_exc[{i}]"] + out[f"F_rad[{i}]"]
+        else:
+            assert any(out[f"v[{i}]"] != 0 for i in range(1, 9))
+    finally:
+        fmu.terminate()
+        fmu.freeInstance()
+
+
+def test_bind_arrays_refuses_an_array_of_another_shape():
+    from fmus.fmu_support import HydroelasticSlave, ModelError
+    slave = HydroelasticSlave.__new__(HydroelasticSlave)
+    slave.modelName, slave.F, slave._plans = "X", np.zeros(4), {("Real", False, (1,)): 0}
+    with pytest.raises(ModelError, match=r"bind_arrays\(F\): needs a float array of shape"):
+        slave.bind_arrays({"F": np.zeros(3)})
+    view = np.zeros(8)[2:6]
+    slave.bind_arrays({"F": view})
+    assert slave.F is view and not slave._plans
+
+
 def test_recorder_outputs_read_on_recorded_steps_only(coupled_fmus):
     from hydroelastic.coupling import coupled_system
     from orchestrator.master import run
