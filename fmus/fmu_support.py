@@ -242,8 +242,10 @@ class HydroelasticSlave(Fmi2Slave):
         runs: None, or the (attribute, first index, end index, first position, end
         position, None) of each slice of an array and the (None, 0, 0, position,
         position + 1, variable) of each scalar, in the order of vrs (Real only); in a
-        get's plan each run is (view of the array slice, None) or (None, variable)
-        (:meth:`bind_arrays` drops the plans when it rebinds an array)."""
+        get's plan each run is (view of the array slice, None) or (None, variable), views
+        that are one block of memory merged; in a set's plan (view or None, first
+        position, end position, None or variable) (:meth:`bind_arrays` drops the plans
+        when it rebinds an array)."""
         groups, other, params, bad = {}, [], [], []
         for pos, vr in enumerate(vrs):
             var = self.vars.get(vr)
@@ -285,9 +287,12 @@ class HydroelasticSlave(Fmi2Slave):
             runs.sort(key=lambda r: r[3])
             if len(runs) > 16:       # scattered: the index arrays are cheaper
                 runs = None
-            elif not setting:        # a get reads each run through its view, made once
-                runs = [(getattr(self, r[0])[r[1]:r[2]], None) if r[5] is None
-                        else (None, r[5]) for r in runs]
+            elif setting:            # a set writes each run through its view, made once
+                runs = [(None if r[5] is not None else getattr(self, r[0])[r[1]:r[2]],
+                         r[3], r[4], r[5]) for r in runs]
+            else:                    # a get reads each run through its view, made once
+                runs = _merged([(getattr(self, r[0])[r[1]:r[2]], None) if r[5] is None
+                                else (None, r[5]) for r in runs])
         return why, arrays, other, params, runs
 
     def bind_arrays(self, arrays):
@@ -337,13 +342,12 @@ class HydroelasticSlave(Fmi2Slave):
         if why:
             return self._refuse(f"fmi2Set{kind}", f"{why}; nothing was set")
         if runs is not None:
-            if len(runs) == 1 and runs[0][5] is None:
-                attr, i0, i1, _, _, _ = runs[0]
-                getattr(self, attr)[i0:i1] = values
+            if len(runs) == 1 and runs[0][3] is None:
+                runs[0][0][:] = values
             else:
-                for attr, i0, i1, p0, p1, var in runs:
+                for view, p0, p1, var in runs:
                     if var is None:
-                        getattr(self, attr)[i0:i1] = values[p0:p1]
+                        view[:] = values[p0:p1]
                     else:
                         var.setter(float(values[p0]))
             return True
@@ -578,6 +582,26 @@ class HydroelasticSlave(Fmi2Slave):
         self.set_core_state(copy.deepcopy(state["__core__"]))
         self._failed = state.get("__failed__")
         self._time = state.get("__time__", self._time)
+
+
+def _merged(runs):
+    """A get plan's runs with neighbours that are one block of memory (the outputs in place
+    are views of one array: v, w, a, M, V, q asked for in that order) read as one view."""
+    out = []
+    for view, var in runs:
+        if out and view is not None and out[-1][0] is not None:
+            prev, base = out[-1][0], view.base
+            if (isinstance(base, np.ndarray) and prev.base is base
+                    and base.dtype == np.float64 and base.flags.c_contiguous
+                    and prev.strides == view.strides == (8,)
+                    and prev.__array_interface__["data"][0] + 8 * prev.size
+                    == view.__array_interface__["data"][0]):
+                start = (prev.__array_interface__["data"][0]
+                         - base.__array_interface__["data"][0]) // 8
+                out[-1] = (base.reshape(-1)[start:start + prev.size + view.size], None)
+                continue
+        out.append((view, var))
+    return out
 
 
 def check_outputs(slave, names):

@@ -84,7 +84,7 @@ def test_convolution_fft_blocks_equal_the_one_product_per_step(coeffs, basis, ch
     """The far parts of each block of forces by one FFT correlation (+ the near part per
     step) against the one (n, C n) product per step, over several blocks, a change of
     step (the general sum until the other step leaves the 30 s memory, then blocks again)
-    and a restored state inside a block."""
+    and a state restored inside a block (it goes on bit for bit)."""
     import fmus.hydro.radiation as radiation
     from fmus.hydro.radiation import BLOCK_STEPS, RadiationMemory
     assert 8 * 8 * round(MEMORY / 0.05) >= radiation.BLOCK_MIN_MACS    # blocked by default
@@ -118,7 +118,7 @@ def test_convolution_fft_blocks_equal_the_one_product_per_step(coeffs, basis, ch
     restored = run(0, restore_at=BLOCK_STEPS + 40)
     scale = np.max(np.abs(plain), axis=0)
     assert np.max(np.abs(blocked - plain) / scale) <= 1e-13
-    assert np.max(np.abs(restored - plain) / scale) <= 1e-13
+    assert np.array_equal(restored, blocked)         # the block is part of the state
     assert _rel(blocked[-1], _slow_force_of(coeffs[basis], steps, V)) <= 1e-11
 
 

@@ -153,16 +153,20 @@ class RadiationMemory:
         self._ring = None
         self._ring_dt = None
         self._ring_pos = 0
-        self._count = 0         # steps since the last reset or set_state
-        self._restored = False  # set_state since the last reset: blocks wait B steps
+        self._count = 0         # steps since the last reset (restored by set_state)
         self._block = None      # (first step, far parts (B, n)) of the current block
         # ((dt, C, B), N, conj(rfft) of the weights) of the far parts; kept across resets
         self._spectrum = getattr(self, "_spectrum", None)
 
     def get_state(self) -> dict:
-        """Deep copy of the history (for iterative coupling: restore with :meth:`set_state`)."""
+        """Deep copy of the history (for iterative coupling: restore with :meth:`set_state`),
+        with the current block's far parts: a restored model steps to the same numbers,
+        bit for bit, as the one it was taken from."""
+        blk = self._block
         return {"V": self._V[self._start:self._end].copy(),
-                "D": self._D[self._start:self._end].copy(), "elapsed": self.elapsed}
+                "D": self._D[self._start:self._end].copy(), "elapsed": self.elapsed,
+                "count": self._count,
+                "block": None if blk is None else (blk[0], blk[1].copy())}
 
     def set_state(self, state: dict) -> None:
         V = np.array(state["V"], dtype=float, copy=True)
@@ -178,7 +182,14 @@ class RadiationMemory:
         self._start, self._end = 0, V.shape[0]
         self.elapsed = float(state["elapsed"])
         self._reset_caches()
-        self._restored = True
+        self._count = int(state.get("count", 0))
+        blk = state.get("block")
+        if blk is not None:
+            far = np.array(blk[1], dtype=float, copy=True)
+            if far.ndim != 2 or far.shape[1] != self.n:
+                raise RadiationError("set_state: state does not belong to this model "
+                                     f"({self.n} dofs)")
+            self._block = (int(blk[0]), far)
         m = self._end
         run = m - 1
         while run > 0 and self._D[run - 1] == self._D[m - 1]:
@@ -252,11 +263,10 @@ class RadiationMemory:
         the terms of the velocities known then, come from one FFT correlation of the
         window with the weights (:meth:`_far_parts`); each later step of the block adds
         its *near* part, the b velocities that came since (an (n, b n) product).  The
-        same sum, grouped differently (round-off ~1e-15 of max |F_mem|).  Blocks start
-        at the first step after a reset, but after a restored state only once B steps
-        have passed without another (an iterative scheme restores every step: one
-        product per step then).  None: not in a block (the caller takes the one
-        product)."""
+        same sum, grouped differently (round-off ~1e-15 of max |F_mem|).  A block is part
+        of the state (:meth:`get_state`): an iterative scheme, which restores the state
+        at every iteration, keeps its block, and a restored model steps as the original
+        did.  None: not in a block (the caller takes the one product)."""
         n = self.n
         B = min(BLOCK_STEPS, C)
         blk = self._block
@@ -267,8 +277,6 @@ class RadiationMemory:
                 out += blk[1][b]
                 np.negative(out, out=out)
                 return out
-        if self._restored and self._count < B:
-            return None
         far = self._far_parts(Wm, window, C, B)
         self._block = (self._count, far)
         np.negative(far[0], out=out)
@@ -299,8 +307,9 @@ class RadiationMemory:
         ring = np.zeros((2 * C, self.n))
         ring[C - r:C] = rows
         ring[2 * C - r:] = rows
+        # (a block in progress stays: the ring is refilled after a change of step, which
+        # ended the block, or after set_state, which restored it with its history)
         self._ring, self._ring_dt, self._ring_pos = ring, dt, 0
-        self._block = None
 
     def _kc(self, tau):
         """Kc at tau (any shape), exact for piecewise-linear K."""
