@@ -242,7 +242,7 @@ class _Master(_Setup, _Stepping, _Recording):
         kind = self.kind
         step = self._step_iterative if kind == "iterative" else self._step_explicit
         every, N = self.system.record_every, self.n_steps
-        U_n, U_nm1, U_nm2, Y = self.U_n, self.U_nm1, self.U_nm2, self.Y
+        U_hist, U_n, Y = self.U_hist, self.U_n, self.Y
         stride = self.progress.stride
         it_max, res_max = 0, 0.0
         t0, h = self.t0, self.h
@@ -253,8 +253,7 @@ class _Master(_Setup, _Stepping, _Recording):
             rec = done % every == 0 or done == N
             self.recording = rec
             iters, res = step(n, t)
-            U_nm2[:] = U_nm1
-            U_nm1[:] = U_n
+            U_hist[1:] = U_hist[:-1]         # u_n-2 <- u_n-1, u_n-1 <- u_n (overlap-safe)
             U_n[:] = Y
             if iters > it_max:
                 it_max = iters

@@ -128,7 +128,10 @@ class _Setup:
     # -- arrays ---------------------------------------------------------------
     def _allocate(self):
         n = self.n_if
-        self.U_n, self.U_nm1, self.U_nm2 = np.zeros(n), np.zeros(n), np.zeros(n)
+        # the history u_n, u_n-1, u_n-2 as the rows of one array: a step shifts it down
+        # with one copy (self.U_hist[1:] = self.U_hist[:-1])
+        self.U_hist = np.zeros((3, n))
+        self.U_n, self.U_nm1, self.U_nm2 = self.U_hist
         self.Y = np.zeros(n)                # outputs at t_n+1 (current iterate)
         self.W_mean, self.W_end = np.zeros(n), np.zeros(n)
         self.G = np.zeros(n)                # iterate u^k of the interface at t_n+1
