@@ -260,7 +260,7 @@ def test_the_rayleigh_fit_is_constrained_where_the_exact_one_is_negative(case, d
     """Fitting 1 % to a rigid-like wet mode (what a wrong rigid/elastic split did for the
     plate: a0 = 13.2 1/s, a1 = -7.83 s in the issue) needs a negative a1: the fit is then
     the non-negative least-squares one, and every wet mode keeps a damping >= 0."""
-    from fmus.structure.models import rayleigh_fit
+    from fmus.structure.fe_model import rayleigh_fit
     m, el = _fe_damping(case, dbs["stations"]["added_mass_inf"].values)
     assert m.rayleigh_fit == "exact" and m.a0 > 0 and m.a1 > 0     # the right split
     M_el = m.M_struct @ m._P_el

@@ -5,6 +5,8 @@
 - :mod:`.fem`: Hermite-cubic beam elements and FE modes;
 - :mod:`.basis`: the interface basis (modal or stations) shared with the Hydro FMU;
 - :mod:`.steppers`: exact Duhamel and Newmark time stepping;
-- :mod:`.models`: the modal and FE structural models (section loads);
+- :mod:`.base`: the equation and the common interface of the structural models;
+- :mod:`.models`: the modal structural model (section loads) and ``build_structure``;
+- :mod:`.fe_model`: the finite-element structural model;
 - :mod:`.fmu`: the FMI adapters (StructureModal, StructureFEM).
 """
