@@ -339,17 +339,11 @@ class HydroelasticSlave(ArrayExchange, Fmi2Slave):
         return True
 
     def do_step(self, current_time, step_size):
-        # the hot path first (the body of _take_step inline): nothing is formatted unless
-        # the step is refused
+        # the hot path first: nothing is formatted unless the step is refused
         if (self._mode == STEPPING and not self._refused and not self._failed
                 and step_size > 0 and math.isfinite(step_size)
                 and abs(current_time - self._time) <= TIME_TOLERANCE * max(1.0, abs(current_time))):
-            try:
-                self.step(current_time, step_size)
-            except Exception as err:  # noqa: BLE001
-                return self._fail(f"doStep at t = {current_time:.6g}", err)
-            self._time += step_size
-            return True
+            return self._take_step(current_time, step_size)
         return self._do_step_checked(current_time, step_size)
 
     def _take_step(self, current_time, step_size):
