@@ -45,12 +45,18 @@ class ArrayExchange:
     # this order, the usual case) form one run, read or written as one slice; the
     # rest go by index arrays.
     def _plan(self, vrs, kind, setting):
+        # the same list as the last call of its kind (what a master asks every step): one
+        # comparison of lists instead of a tuple and its hash (0.35 us, not 1.3, for 70)
+        last = self._plans.get((kind, setting))
+        if last is not None and last[0] == vrs:
+            return last[1]
         key = (kind, setting, tuple(vrs))
         plan = self._plans.get(key)
         if plan is None:
             if len(self._plans) > 64:
                 self._plans.clear()
             plan = self._plans[key] = self._make_plan(key[2], kind, setting)
+        self._plans[(kind, setting)] = (list(vrs), plan)
         return plan
 
     def _make_plan(self, vrs, kind, setting):
