@@ -190,12 +190,14 @@ def cosimulation(p, structure, omega, h, n_steps, radiation, memory_time, record
 
 def per_call(p, structure, omega, h, n_steps, radiation, memory_time) -> dict:
     """us per step of each call of the master and, inside the FMUs, of the adapters'
-    methods and the cores (wall, inclusive; a timer costs ~0.1 us)."""
+    methods and the cores (wall, inclusive; a timer costs ~0.1 us), after the first
+    WARM_UP of the steps."""
     import collections
     import gc
     from orchestrator.master import _Master
     acc = collections.defaultdict(float)
     pc = time.perf_counter
+    warm = int(WARM_UP * n_steps)
 
     def wrap(obj, name, tag):
         f = getattr(obj, name)
@@ -224,6 +226,8 @@ def per_call(p, structure, omega, h, n_steps, radiation, memory_time) -> dict:
             acc[f"master {u.name} fmi2DoStep"] += pc() - a
 
         def _step_explicit(self, n, t):
+            if n == warm:                 # marginal, as the other figures
+                acc.clear()
             a = pc()
             r = super()._step_explicit(n, t)
             acc["master step (all)"] += pc() - a
@@ -241,7 +245,7 @@ def per_call(p, structure, omega, h, n_steps, radiation, memory_time) -> dict:
                     if name == "structure":
                         wrap(core, "update_outputs", f"core {name} outputs")
     cosimulation(p, structure, omega, h, n_steps, radiation, memory_time, master_class=Timed)
-    out = {k: 1e6 * v / n_steps for k, v in sorted(acc.items())}
+    out = {k: 1e6 * v / (n_steps - warm) for k, v in sorted(acc.items())}
     calls = sum(v for k, v in out.items() if k.startswith("master ") and "fmi2" in k)
     out["master own (step - its FMI calls)"] = out["master step (all)"] - calls
     for name in ("hydro", "structure"):
