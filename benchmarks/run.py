@@ -384,6 +384,16 @@ def _f(x, fmt):
     return "-" if x is None else format(x, fmt)
 
 
+def fmi_direct(c: dict):
+    """FMI exchange + master measured inside the co-simulation (per-call pass): the
+    master's step minus the cores' calls timed there (us), or None."""
+    pc = c.get("per_call_us") or {}
+    if "master step (all)" not in pc:
+        return None
+    return pc["master step (all)"] - sum(pc.get(f"core {n}", 0.0) for n in (
+        "hydro step", "structure step", "structure outputs"))
+
+
 def table(res: dict) -> str:
     m = res["machine"]
     lines = [f"machine: {m['cpu']}, {m['cores']} cores, load average "
@@ -394,7 +404,7 @@ def table(res: dict) -> str:
              "",
              f"{'structure':9} {'radiation':11} {'plain st/s':>10} {'cores st/s':>10} "
              f"{'cosim st/s':>10} {'fast st/s':>9} {'co/plain':>8} {'fast/pl':>7} "
-             f"{'hydro us':>8} {'struct us':>9} {'FMI+mst us':>10} {'fast us':>7} "
+             f"{'hydro us':>8} {'struct us':>9} {'FMI+mst us':>10} {'fast us':>7} {'direct':>6} "
              f"{'order':>5} {'dVBM cores':>10} {'dVBM plain':>10} {'RSS MB':>6}"]
     for c in res["configurations"]:
         s_ = c["split_ms"]
@@ -407,13 +417,15 @@ def table(res: dict) -> str:
             f"{_f(c.get('ratio_fastest_over_plain'), '7.2f')} "
             f"{1e3 * s_['hydro']:8.1f} {1e3 * s_['structure']:9.1f} "
             f"{1e3 * s_['fmi_and_master']:10.1f} {1e3 * s_['fmi_and_master_fastest']:7.1f} "
+            f"{_f(fmi_direct(c), '6.1f')} "
             f"{c['state_space_order'] if c['state_space_order'] else '-':>5} "
             f"{c['vbm_max_rel_diff_cosim_vs_monolithic']:10.1e} "
             f"{_f(pl.get('vbm_max_rel_diff_vs_cosim'), '10.1e')} {c['peak_rss_mb']:6.0f}")
     lines.append("(plain: benchmarks/plain.py / plain_fe.py, convolution, the yardstick of both "
                  "rows of its structure; cores: the FMUs' cores stepped directly; fast: "
-                 "record_every = 10; FMI+mst: co-sim step - hydro - structure core; dVBM: "
-                 "max |M_cosim - M| / max |M|)")
+                 "record_every = 10; FMI+mst: co-sim step - hydro - structure core; direct: "
+                 "the same from the per-call pass, the master's step minus the cores timed "
+                 "inside the co-simulation; dVBM: max |M_cosim - M| / max |M|)")
     for c in res["configurations"]:
         pc = c.get("per_call_us") or {}
         if not pc:
