@@ -123,6 +123,8 @@ class RadiationMemory:
         self.Kc = Kc
         self._weights_cache = {}
         self._wmat_cache = {}
+        self._fast_cache = {}       # dt -> (weights of the fast path, C, B), see _fast_weights
+        self._spectra = {}          # dt -> (N, conj(rfft) of the weights) of the far parts
         self.reset()
 
     @classmethod
@@ -146,7 +148,7 @@ class RadiationMemory:
         self._buf = np.zeros(self.n)          # F_mem of the fast path (copied out)
         self._run = 0          # first interval of the run of identical steps ending at _end
         self._spans = {}       # (dt, L) -> np.sum of L intervals of dt, as computed
-        self._wm = (None, None)               # (dt, weight matrix) of the last fast step
+        self._wm = (None, None, 0, 0)         # (dt, weights, C, B) of the last fast step
         # the fast path's window: the last C velocities of a constant step dt in a ring
         # written twice (so that they are always one contiguous, chronological block),
         # zeros before the first interval; C = the weight matrix's blocks
@@ -155,8 +157,6 @@ class RadiationMemory:
         self._ring_pos = 0
         self._count = 0         # steps since the last reset (restored by set_state)
         self._block = None      # (first step, far parts (B, n)) of the current block
-        # ((dt, C, B), N, conj(rfft) of the weights) of the far parts; kept across resets
-        self._spectrum = getattr(self, "_spectrum", None)
 
     def get_state(self) -> dict:
         """Deep copy of the history (for iterative coupling: restore with :meth:`set_state`),
@@ -257,45 +257,68 @@ class RadiationMemory:
             span -= D[start]
         self._start = start
 
-    def _blocked(self, Wm, window, C, out):
+    def _fast_weights(self, dt, m):
+        """(weights, C, B) of the fast path for the step dt (cached per dt, kept across
+        resets): the (n, C n) weight matrix and B = 0 for one product per step; where that
+        product is costly (n^2 C >= BLOCK_MIN_MACS) the blocks of B = min(BLOCK_STEPS, C)
+        steps: the spectrum of the weights for the far parts (:meth:`_far_parts`) and only
+        the last B weight blocks for the near parts (the full matrix is not kept: the
+        spectrum takes about as much memory).  (None, 0, 0): m exceeds the weights."""
+        fast = self._fast_cache.get(dt)
+        if fast is not None and fast[1] >= m:
+            return fast
+        Wm = self._weight_matrix(dt, m)
+        if Wm is None:
+            return None, 0, 0
+        if len(self._fast_cache) > 4:
+            self._fast_cache.clear()
+            self._spectra.clear()
+        n = self.n
+        C = Wm.shape[1] // n
+        if n * n * C < BLOCK_MIN_MACS:
+            fast = (Wm, C, 0)
+        else:
+            B = min(BLOCK_STEPS, C)
+            N = _fast_length(C + B)
+            Wr = Wm.reshape(n, C, n).transpose(1, 0, 2)                 # (C, n, n)
+            G = np.conj(np.fft.rfft(Wr, n=N, axis=0))                   # (N/2 + 1, n, n)
+            self._spectra[dt] = (N, G)
+            fast = (np.ascontiguousarray(Wm[:, (C - B) * n:]), C, B)
+            self._wmat_cache.pop(dt, None)
+        self._fast_cache[dt] = fast
+        return fast
+
+    def _blocked(self, near, window, C, B, out):
         """F_mem in blocks of B steps (where one product per step is costly: n^2 C >=
         BLOCK_MIN_MACS): at the first step of a block the *far* parts of its B forces,
         the terms of the velocities known then, come from one FFT correlation of the
         window with the weights (:meth:`_far_parts`); each later step of the block adds
-        its *near* part, the b velocities that came since (an (n, b n) product).  The
-        same sum, grouped differently (round-off ~1e-15 of max |F_mem|).  A block is part
-        of the state (:meth:`get_state`): an iterative scheme, which restores the state
-        at every iteration, keeps its block, and a restored model steps as the original
-        did.  None: not in a block (the caller takes the one product)."""
+        its *near* part, the b velocities that came since (an (n, b n) product of the
+        last b of the B weight blocks in ``near``).  The same sum, grouped differently
+        (round-off ~1e-15 of max |F_mem|).  A block is part of the state
+        (:meth:`get_state`): an iterative scheme, which restores the state at every
+        iteration, keeps its block, and a restored model steps as the original did."""
         n = self.n
-        B = min(BLOCK_STEPS, C)
         blk = self._block
         if blk is not None:
             b = self._count - blk[0]
             if 0 < b < B:
-                np.matmul(Wm[:, (C - b) * n:], window[C - b:].reshape(-1), out=out)
+                np.matmul(near[:, (B - b) * n:], window[C - b:].reshape(-1), out=out)
                 out += blk[1][b]
                 np.negative(out, out=out)
                 return out
-        far = self._far_parts(Wm, window, C, B)
+        far = self._far_parts(window, B)
         self._block = (self._count, far)
         np.negative(far[0], out=out)
         return out
 
-    def _far_parts(self, Wm, window, C, B):
+    def _far_parts(self, window, B):
         """(B, n): row b = sum_s Wr[s] window[s + b] (window zero beyond its C rows), the
         part of the force b steps ahead that the known velocities make; Wr[s] = the
         weight block s of the chronological weight matrix.  A correlation, done as
-        irfft(conj(rfft(Wr)) rfft(window)) on N >= C + B points (no wrap-around)."""
-        dt = self._ring_dt
-        spec = self._spectrum
-        if spec is None or spec[0] != (dt, C, B):
-            n = self.n
-            N = _fast_length(C + B)
-            Wr = Wm[:, :C * n].reshape(n, C, n).transpose(1, 0, 2)      # (C, n, n)
-            G = np.conj(np.fft.rfft(Wr, n=N, axis=0))                   # (N/2 + 1, n, n)
-            spec = self._spectrum = ((dt, C, B), N, G)
-        _, N, G = spec
+        irfft(conj(rfft(Wr)) rfft(window)) on N >= C + B points (no wrap-around; the
+        spectrum conj(rfft(Wr)) made once per step size by :meth:`_fast_weights`)."""
+        N, G = self._spectra[self._ring_dt]
         X = np.fft.rfft(window, n=N, axis=0)                            # (N/2 + 1, n)
         Y = np.matmul(G, X[:, :, None])[:, :, 0]
         return np.fft.irfft(Y, n=N, axis=0)[:B]
@@ -365,21 +388,18 @@ class RadiationMemory:
             # first interval; the intervals dropped beyond the memory time have zero
             # weight), into a preallocated vector
             dt = float(self._D[self._start])
-            Wdt, Wm = self._wm
-            if Wdt != dt or Wm is None or Wm.shape[1] < m * self.n:
-                Wm = self._weight_matrix(dt, m)
-                self._wm = (dt, Wm)
+            Wdt, Wm, C, B = self._wm
+            if Wdt != dt or Wm is None or C < m:
+                Wm, C, B = self._fast_weights(dt, m)
+                self._wm = (dt, Wm, C, B)
             if Wm is not None:
-                if self._ring_dt != dt or self._ring.shape[0] != 2 * Wm.shape[1] // self.n:
-                    self._fill_ring(dt, Wm.shape[1] // self.n)
-                C = self._ring.shape[0] // 2
+                if self._ring_dt != dt or self._ring.shape[0] != 2 * C:
+                    self._fill_ring(dt, C)
                 pos = self._ring_pos
                 out = self._buf
                 window = self._ring[pos:pos + C]
-                if self.n * self.n * C >= BLOCK_MIN_MACS:
-                    done = self._blocked(Wm, window, C, out)
-                    if done is not None:
-                        return done
+                if B:
+                    return self._blocked(Wm, window, C, B, out)
                 np.dot(Wm, window.reshape(-1), out=out)
                 np.negative(out, out=out)
                 return out
