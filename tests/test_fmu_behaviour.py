@@ -347,6 +347,25 @@ def test_calculated_parameter_is_never_set(fmus, unzipped):
         inst.close()
 
 
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_a_non_finite_velocity_is_refused_before_the_hydro_state_moves(fmus, unzipped, bad):
+    """The Hydro FMU's outputs are its model's own arrays: a non-finite velocity is refused
+    by the one-sum input check before the model steps, naming the entry, and the outputs
+    keep the values of the step before (no NaN)."""
+    inst = Inst(fmus["hydro"], unzipped["hydro"]).start()
+    try:
+        list(_drive(inst, 3))
+        outs = inst.refs("F") + inst.refs("F_exc") + inst.refs("F_rad")
+        before = inst.fmu.getReal(outs)
+        vin = inst.refs("v")
+        inst.fmu.setReal(vin, [0.01] * 2 + [bad] + [0.01] * (len(vin) - 3))
+        assert inst.call("doStep", 0.3, 0.1) == DISCARD
+        assert f"input v[3] = {bad}" in inst.errors()[-1], inst.errors()
+        assert inst.fmu.getReal(outs) == before
+    finally:
+        inst.close()
+
+
 def test_model_errors_stay_sticky(fmus, unzipped):
     """Unlike a refused call, a failure of the model refuses every later step."""
     inst = Inst(fmus["modal"], unzipped["modal"]).start()
