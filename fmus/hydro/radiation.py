@@ -59,6 +59,8 @@ BLOCK_MIN_MACS = 32768
 #: steps per block: the far parts of the next BLOCK_STEPS forces by one FFT correlation
 #: (128: 5 us a step for the far parts + 4 us for the near part, n = 8, C = 2401)
 BLOCK_STEPS = 128
+#: the weights are computed this many intervals at a time (small temporaries)
+WEIGHT_CHUNK = 256
 
 
 def _fast_length(n: int) -> int:
@@ -267,24 +269,25 @@ class RadiationMemory:
         fast = self._fast_cache.get(dt)
         if fast is not None and fast[1] >= m:
             return fast
-        Wm = self._weight_matrix(dt, m)
-        if Wm is None:
-            return None, 0, 0
         if len(self._fast_cache) > 4:
             self._fast_cache.clear()
             self._spectra.clear()
         n = self.n
-        C = Wm.shape[1] // n
+        C = max(m, int(math.ceil(self.memory_time / dt)) + 1)     # the weights' count
         if n * n * C < BLOCK_MIN_MACS:
-            fast = (Wm, C, 0)
+            fast = (self._weight_matrix(dt, m), C, 0)
         else:
+            # from the weights W (M, n, n) directly, without the (n, C n) matrix: block s
+            # of the chronological matrix is W[C - 1 - s], i.e. Wr = W[::-1]
+            W = self._constant_weights(dt, C)            # all C of them (not just m)
+            self._weights_cache.pop(dt, None)
             B = min(BLOCK_STEPS, C)
             N = _fast_length(C + B)
-            Wr = Wm.reshape(n, C, n).transpose(1, 0, 2)                 # (C, n, n)
-            G = np.conj(np.fft.rfft(Wr, n=N, axis=0))                   # (N/2 + 1, n, n)
+            G = np.fft.rfft(W[::-1], n=N, axis=0)                        # (N/2 + 1, n, n)
+            np.conjugate(G, out=G)
             self._spectra[dt] = (N, G)
-            fast = (np.ascontiguousarray(Wm[:, (C - B) * n:]), C, B)
-            self._wmat_cache.pop(dt, None)
+            near = np.ascontiguousarray(W[B - 1::-1].transpose(1, 0, 2)).reshape(n, B * n)
+            fast = (near, C, B)
         self._fast_cache[dt] = fast
         return fast
 
@@ -347,7 +350,13 @@ class RadiationMemory:
         if W is None or W.shape[0] < m:
             M = max(m, int(math.ceil(self.memory_time / dt)) + 1)
             edges = dt * np.arange(M + 1)
-            W = np.diff(self._kc(edges), axis=0)
+            # W[i] = Kc(edges[i + 1]) - Kc(edges[i]), WEIGHT_CHUNK edges at a time (the
+            # same numbers as np.diff of Kc at all edges, without its (M, n, n) temporaries)
+            W = np.empty((M, self.n, self.n))
+            for c0 in range(0, M, WEIGHT_CHUNK):
+                c1 = min(c0 + WEIGHT_CHUNK, M)
+                kc = self._kc(edges[c0:c1 + 1])
+                np.subtract(kc[1:], kc[:-1], out=W[c0:c1])
             if len(self._weights_cache) > 4:
                 self._weights_cache.clear()
             self._weights_cache[dt] = W
