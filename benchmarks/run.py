@@ -59,6 +59,8 @@ ROOT = HERE.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from orchestrator import files  # noqa: E402  (the results written atomically)
+
 CASE = "paper_barge"
 LOL = 1.0
 
@@ -466,14 +468,55 @@ def _uptime() -> str:
         return "?"
 
 
+def _measure(res: dict, args, steps: int) -> None:
+    """The benchmark's parts in turn, each into ``res`` as it finishes."""
+    structures = args.structures.split(",")
+    for structure in structures:
+        for radiation in ("convolution", "state_space"):
+            n = steps if structure == "modal" else steps // 3
+            cfg = dict(structure=structure, radiation=radiation, steps=n,
+                       reps=1 if args.quick else 3)
+            print(f"[bench] {cfg}", file=sys.stderr, flush=True)
+            res["configurations"].append(_subprocess(["--one", json.dumps(cfg)]))
+    for structure in structures:
+        res["default_runs"].append(_subprocess(["--default-run", structure]))
+    if not (args.quick or args.no_sweep):
+        print("[bench] sea state", file=sys.stderr, flush=True)
+        res["sea_state"] = _subprocess(["--sea-state"])
+        for which in ("sweeps.rao_sweep", "sweeps.rao_sweep state_space"):
+            print(f"[bench] RAO sweep {which}", file=sys.stderr, flush=True)
+            res["rao_sweeps"].append(_subprocess(["--sweep", which]))
+    res["loadavg_end"] = list(os.getloadavg())
+    res["uptime_end"] = _uptime()
+
+
+def _structures(text: str) -> str:
+    """``--structures``: modal, fem or both, comma-separated."""
+    names = [t.strip() for t in text.split(",")]
+    if not names or any(n not in ("modal", "fem") for n in names):
+        raise argparse.ArgumentTypeError(f"{text!r}: a comma-separated list of modal, fem")
+    return ",".join(names)
+
+
+def _steps(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 10:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 10")
+    return n
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="benchmarks/run.py", description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="1000 steps per run, no RAO sweeps, "
                                                          "no sea state")
     ap.add_argument("--no-sweep", action="store_true", help="skip the RAO sweeps and the sea "
                                                             "state")
-    ap.add_argument("--steps", type=int, default=None, help="steps per run (default 6000)")
-    ap.add_argument("--structures", default="modal,fem")
+    ap.add_argument("--steps", type=_steps, default=None,
+                    help="steps per run (default 6000; the FE runs take a third)")
+    ap.add_argument("--structures", type=_structures, default="modal,fem")
     ap.add_argument("--out", default=str(HERE / "results.json"))
     ap.add_argument("--one", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--default-run", default=None, help=argparse.SUPPRESS)
@@ -496,26 +539,18 @@ def main(argv=None) -> int:
                dt=DT, memory=MEMORY, configurations=[], default_runs=[], rao_sweeps=[],
                started=time.strftime("%Y-%m-%d %H:%M:%S"))
     steps = args.steps or (1000 if args.quick else 6000)
-    for structure in args.structures.split(","):
-        for radiation in ("convolution", "state_space"):
-            n = steps if structure == "modal" else steps // 3
-            cfg = dict(structure=structure, radiation=radiation, steps=n,
-                       reps=1 if args.quick else 3)
-            print(f"[bench] {cfg}", file=sys.stderr, flush=True)
-            res["configurations"].append(_subprocess(["--one", json.dumps(cfg)]))
-    for structure in args.structures.split(","):
-        res["default_runs"].append(_subprocess(["--default-run", structure]))
-    if not (args.quick or args.no_sweep):
-        print("[bench] sea state", file=sys.stderr, flush=True)
-        res["sea_state"] = _subprocess(["--sea-state"])
-        for which in ("sweeps.rao_sweep", "sweeps.rao_sweep state_space"):
-            print(f"[bench] RAO sweep {which}", file=sys.stderr, flush=True)
-            res["rao_sweeps"].append(_subprocess(["--sweep", which]))
-    res["loadavg_end"] = list(os.getloadavg())
-    res["uptime_end"] = _uptime()
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(res, indent=1))
+    try:
+        _measure(res, args, steps)
+    except KeyboardInterrupt:
+        # what finished is kept beside the results, which stay as they were
+        partial = out.with_name(out.stem + ".partial.json")
+        res["interrupted"] = True
+        files.write_text(partial, json.dumps(res, indent=1))
+        print(f"interrupted: {len(res['configurations'])} configurations finished, written to "
+              f"{partial} ({out} unchanged)", file=sys.stderr)
+        return 130
+    files.write_text(out, json.dumps(res, indent=1))
     print(table(res))
     print(f"\nwrote {out}")
     return 0

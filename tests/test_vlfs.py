@@ -346,3 +346,18 @@ def test_the_cli_error_of_a_refused_state_space_says_why(case, capsys, tmp_path)
     assert code == 1
     line = [m for m in err if m.startswith("error:")]
     assert len(line) == 1 and "reproduces the radiation IRF only to" in line[0], err
+
+
+def test_a_run_with_a_refused_state_space_ends_in_one_error_line(case, capsys, tmp_path,
+                                                                 caplog):
+    """``run --radiation state-space``: the FMU's explanation once, in the error line (the
+    master's echo of the FMU's error messages is not printed beside it without -v)."""
+    from hydroelastic.cli import main
+    code = main(["run", "--case", "vlfs_plate", "--structure", "modal", "--radiation",
+                 "state-space", "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1
+    line = [m for m in err if m.startswith("error:")]
+    assert len(line) == 1 and "reproduces the radiation IRF only to" in line[0], err
+    assert not [r for r in caplog.records if r.levelname == "ERROR"
+                and r.name == "orchestrator.master"], caplog.text

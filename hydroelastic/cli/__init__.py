@@ -137,6 +137,14 @@ def _one_line(err) -> str:
     return lines[0] + (f" The FMU said: {cause}" if cause else "")
 
 
+class _FMUErrorsInTheError(logging.Filter):
+    """Drops the master's echo of an FMU's error and fatal messages (without -v): the error
+    that ends the run carries them (:func:`_one_line`), one line instead of three."""
+
+    def filter(self, record):
+        return not (record.levelno >= logging.ERROR and str(record.msg).startswith("FMU %s ["))
+
+
 def main(argv=None) -> int:
     """Run one command.  Exit status: 0 done, 1 a run failed (an FMU error, a diverged
     co-simulation, an internal error), 2 a usage error (a bad case, option or file),
@@ -149,6 +157,10 @@ def main(argv=None) -> int:
     from orchestrator.master import MasterError
 
     from ..case import CaseError
+    echo = logging.getLogger("orchestrator.master")      # where a run's messages go
+    quiet_echo = _FMUErrorsInTheError()
+    if not args.verbose:
+        echo.addFilter(quiet_echo)
     try:
         with interrupt.handled():
             return args.func(args)
@@ -171,6 +183,8 @@ def main(argv=None) -> int:
         print(f"internal error: {type(err).__name__}: {err} (run with -v for the "
               f"traceback)", file=sys.stderr)
         return 1
+    finally:
+        echo.removeFilter(quiet_echo)
 
 
 if __name__ == "__main__":

@@ -167,6 +167,14 @@ def add_wave_options(p, every_point: bool = False) -> None:
     add_froude_krylov(p)
 
 
+def add_radiation(s) -> None:
+    """``--radiation convolution|state-space`` (``run``, ``rao``, ``sea-states``)."""
+    s.add_argument("--radiation", choices=["convolution", "state-space"],
+                   default="convolution",
+                   help="Hydro FMU radiation_model: IRF convolution or its state-space "
+                        "realisation (refused where that misses the IRF by more than 10 %%)")
+
+
 def add_coarse(s) -> None:
     """``--coarse``: the coarse database variant (``run``, ``rao``, ``reference``)."""
     s.add_argument("--coarse", action="store_true",

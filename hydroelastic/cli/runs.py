@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from ..schemes import DEFAULT_SCHEME, RUN_SCHEMES
-from .common import (Bar, add_case, add_coarse, add_deflection_x, add_structure,
-                     add_wave_options, deflection_x, ints, lambdas, out_file, out_folder,
-                     positive_float, positive_int, write_csv)
+from .common import (Bar, add_case, add_coarse, add_deflection_x, add_radiation,
+                     add_structure, add_wave_options, deflection_x, ints, lambdas, out_file,
+                     out_folder, positive_float, positive_int, write_csv)
 
 EXTRAPOLATIONS = ["hold", "linear", "quadratic"]
 
@@ -60,12 +60,14 @@ def cmd_run(args) -> int:
     from ..schemes import scheme
     from ..studies.prepare import prepare
     from ..studies.runs import wave_amplitude, wave_run, with_froude_krylov
+    from ..studies.sweeps import RADIATION
     fk = getattr(args, "froude_krylov", None)
     base = with_froude_krylov(resolve(args.case), fk)
     amp = dict(amplitude=getattr(args, "amplitude", None),
                steepness=getattr(args, "steepness", None))
     case = replace(base, wave_amplitude=wave_amplitude(base, args.lambda_over_L, **amp))
     points = deflection_x(args, base)
+    hydro_parameters = {"radiation_model": RADIATION[args.radiation]}
     out = out_folder(args.out)
     runs = []
     for kind in structures(args.structure):
@@ -75,6 +77,7 @@ def cmd_run(args) -> int:
             periods=args.t_end * case.wave_frequency(args.lambda_over_L) / (2 * math.pi))
         try:
             r = wave_run(base, kind, args.lambda_over_L, dt=args.dt, prepared=p, out_dir=out,
+                         hydro_parameters=hydro_parameters,
                          progress=bar, scheme=scheme(args.scheme,
                                                      extrapolation=args.extrapolation),
                          froude_krylov=fk, deflection_x=points, allow_short=True,
@@ -221,7 +224,7 @@ def cmd_demo(args) -> int:
     print()
     cmd_run(argparse.Namespace(case=case.name, structure="both", lambda_over_L=1.0, dt=None,
                                t_end=None, out=str(out), scheme=DEFAULT_SCHEME,
-                               extrapolation="linear", coarse=False))
+                               extrapolation="linear", coarse=False, radiation="convolution"))
     print()
     cmd_rao(argparse.Namespace(case=case.name, structure="both", lambda_over_L=args.lambdas,
                                dt=None, out=str(out), processes=args.processes,
@@ -249,6 +252,7 @@ def register(sub) -> None:
     s.add_argument("--t-end", type=positive_float, default=None,
                    help="run length (s), default 40 T; shorter than the start ramp plus the "
                         "two fit windows: the record and its time signals, no amplitudes")
+    add_radiation(s)
     add_wave_options(s)
     add_coarse(s)
     add_deflection_x(s)

@@ -5,8 +5,8 @@ import time
 from pathlib import Path
 
 from .common import (Bar, add_case, add_coarse, add_deflection_x, add_froude_krylov,
-                     add_structure, add_wave_options, deflection_x, lambdas, out_folder,
-                     positive_float, positive_int, write_csv)
+                     add_radiation, add_structure, add_wave_options, deflection_x, lambdas,
+                     out_folder, positive_float, positive_int, write_csv)
 from .loads import add_design_options
 
 
@@ -106,7 +106,7 @@ def cmd_bench(args) -> int:
     import importlib.util
     path = Path(__file__).resolve().parents[2] / "benchmarks" / "run.py"
     if not path.is_file():
-        print(f"error: {path} not found (the benchmark lives in the source tree)")
+        print(f"error: {path} not found (the benchmark lives in the source tree)", file=sys.stderr)
         return 2
     spec = importlib.util.spec_from_file_location("hydroelastic_benchmarks_run", path)
     mod = importlib.util.module_from_spec(spec)
@@ -123,8 +123,7 @@ def register(sub) -> None:
     s.add_argument("--processes", type=positive_int, default=2)
     s.add_argument("--scheduler", default=None,
                    help="dask.distributed scheduler address (default: local processes)")
-    s.add_argument("--radiation", choices=["convolution", "state-space"],
-                   default="convolution", help="Hydro FMU radiation_model")
+    add_radiation(s)
     add_wave_options(s, every_point=True)
     add_coarse(s)
     add_deflection_x(s)
@@ -140,8 +139,7 @@ def register(sub) -> None:
                         "spectrum, seed, name, n_seeds, occurrences)")
     add_structure(s, both=False)
     s.add_argument("--dt", type=positive_float, default=None, help="step (s), default Tp/50")
-    s.add_argument("--radiation", choices=["convolution", "state-space"],
-                   default="convolution")
+    add_radiation(s)
     s.add_argument("--processes", type=positive_int, default=2)
     s.add_argument("--scheduler", default=None,
                    help="dask.distributed scheduler address (default: local processes)")
