@@ -34,16 +34,6 @@ SETTABLE = (Fmi2Causality.input, Fmi2Causality.parameter)
 class ArrayExchange:
     """fmi2Get/Set{Real, Integer, Boolean, String} of the FMU classes (a mixin)."""
 
-    # pythonfmu calls get_real / set_real with the list of value references of
-    # one fmi2GetReal / fmi2SetReal and loops over them in Python (a lambda and a
-    # float() per variable: ~1 us each, 120 variables per step for the FE
-    # structure).  For value references that are elements of registered arrays
-    # the exchange is done per array, from a plan cached per value-reference list,
-    # which also holds what is refused in it (unknown value references, wrong
-    # types, variables that cannot be set).  In a plan, the elements of one array
-    # that sit side by side in the call and in the array (v[1] ... v[8] asked for in
-    # this order, the usual case) form one run, read or written as one slice; the
-    # rest go by index arrays.
     def _plan(self, vrs, kind, setting):
         # the same list as the last call of its kind (what a master asks every step): one
         # comparison of lists instead of a tuple and its hash (0.35 us, not 1.3, for 70)

@@ -284,9 +284,11 @@ HYDRO = (
     Var("a", IN, unit="dof/s2", size="n",
         description="interface acceleration of dof {i} (hydro-side variant)"),
     Var("F", OUT, unit="dof_force", size="n",
-        description="total hydrodynamic force on dof {i} (F_exc + F_rad)"),
+        description="total hydrodynamic force on dof {i} (F_exc + F_rad, + F_fk + F_hs "
+                    "when froude_krylov = 1)"),
     Var("F_exc", OUT, unit="dof_force", size="n",
-        description="wave excitation (Froude-Krylov + diffraction), dof {i}"),
+        description="wave excitation (Froude-Krylov + diffraction; diffraction alone when "
+                    "froude_krylov = 1), dof {i}"),
     Var("F_rad", OUT, unit="dof_force", size="n",
         description="radiation force on dof {i}: memory (- A_inf a - C w when hydro_side)"),
     Var("eta", OUT, unit="m", description="incident wave elevation at midship"),
@@ -367,8 +369,9 @@ TABLES = {
                 "wave_heading one of the database's headings; every wave frequency (the "
                 "regular one, the irregular sea's components) inside the database's range "
                 "(no extrapolation)",
-                "every doStep: the inputs v (and w, a when hydro_side) finite; the outputs "
-                "finite")),
+                "every doStep: the inputs v (and w, a when hydro_side; w, and a when "
+                "step_means = 0, when froude_krylov = 1) finite, refused before the model "
+                "steps; the outputs finite")),
 }
 
 DOC = Path("docs") / "fmu-variables.md"

@@ -135,9 +135,7 @@ class HydroSlave(HydroelasticSlave):
             raise ModelError("doStep before initialisation ended")
         if self.fk is None:                # linear: the outputs computed in place
             model = self.model
-            # the inputs refused before the state moves (one sum each)
-            if not math.isfinite(np.add.reduce(self.v)):
-                check_finite("v", self.v)
+            check_finite("v", self.v)        # refused before the state moves (one sum)
             if self.hydro_side:
                 check_finite("w", self.w)
                 check_finite("a", self.a)

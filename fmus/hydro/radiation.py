@@ -123,10 +123,8 @@ class RadiationMemory:
         Kc[1:] *= 0.5 * h
         np.cumsum(Kc[1:], axis=0, out=Kc[1:])
         self.Kc = Kc
-        self._weights_cache = {}
         self._wmat_cache = {}
-        self._fast_cache = {}       # dt -> (weights of the fast path, C, B), see _fast_weights
-        self._spectra = {}          # dt -> (N, conj(rfft) of the weights) of the far parts
+        self._fast_cache = {}       # dt -> the fast path's weights (see _fast_weights)
         self.reset()
 
     @classmethod
@@ -150,7 +148,6 @@ class RadiationMemory:
         self._buf = np.zeros(self.n)          # F_mem of the fast path (copied out)
         self._run = 0          # first interval of the run of identical steps ending at _end
         self._spans = {}       # (dt, L) -> np.sum of L intervals of dt, as computed
-        self._wm = (None, None, 0, 0)         # (dt, weights, C, B) of the last fast step
         # the fast path's window: the last C velocities of a constant step dt in a ring
         # written twice (so that they are always one contiguous, chronological block),
         # zeros before the first interval; C = the weight matrix's blocks
@@ -192,11 +189,10 @@ class RadiationMemory:
                 raise RadiationError("set_state: state does not belong to this model "
                                      f"({self.n} dofs)")
             self._block = (int(blk[0]), far)
+        # the first interval of the run of identical steps that ends the history
         m = self._end
-        run = m - 1
-        while run > 0 and self._D[run - 1] == self._D[m - 1]:
-            run -= 1
-        self._run = max(run, 0)
+        other = np.flatnonzero(self._D[:m - 1] != self._D[m - 1]) if m else ()
+        self._run = int(other[-1]) + 1 if len(other) else 0
 
     # --- stepping ------------------------------------------------------------
     def step(self, v, dt: float) -> np.ndarray:
@@ -260,38 +256,36 @@ class RadiationMemory:
         self._start = start
 
     def _fast_weights(self, dt, m):
-        """(weights, C, B) of the fast path for the step dt (cached per dt, kept across
-        resets): the (n, C n) weight matrix and B = 0 for one product per step; where that
-        product is costly (n^2 C >= BLOCK_MIN_MACS) the blocks of B = min(BLOCK_STEPS, C)
-        steps: the spectrum of the weights for the far parts (:meth:`_far_parts`) and only
-        the last B weight blocks for the near parts (the full matrix is not kept: the
-        spectrum takes about as much memory).  (None, 0, 0): m exceeds the weights."""
+        """(weights, C, B, spectrum) of the fast path for the step dt (cached per dt, kept
+        across resets): the (n, C n) weight matrix, B = 0 and no spectrum for one product
+        per step; where that product is costly (n^2 C >= BLOCK_MIN_MACS) the blocks of
+        B = min(BLOCK_STEPS, C) steps: only the last B weight blocks, for the near parts,
+        and the spectrum (N, conj(rfft) of the weights) for the far parts
+        (:meth:`_far_parts`; the full matrix is not kept: the spectrum takes about as much
+        memory)."""
         fast = self._fast_cache.get(dt)
         if fast is not None and fast[1] >= m:
             return fast
         if len(self._fast_cache) > 4:
             self._fast_cache.clear()
-            self._spectra.clear()
         n = self.n
         C = max(m, int(math.ceil(self.memory_time / dt)) + 1)     # the weights' count
         if n * n * C < BLOCK_MIN_MACS:
-            fast = (self._weight_matrix(dt, m), C, 0)
+            fast = (self._weight_matrix(dt, m), C, 0, None)
         else:
-            # from the weights W (M, n, n) directly, without the (n, C n) matrix: block s
+            # from the weights W (C, n, n) directly, without the (n, C n) matrix: block s
             # of the chronological matrix is W[C - 1 - s], i.e. Wr = W[::-1]
-            W = self._constant_weights(dt, C)            # all C of them (not just m)
-            self._weights_cache.pop(dt, None)
+            W = self._weights(dt, C)
             B = min(BLOCK_STEPS, C)
             N = _fast_length(C + B)
             G = np.fft.rfft(W[::-1], n=N, axis=0)                        # (N/2 + 1, n, n)
             np.conjugate(G, out=G)
-            self._spectra[dt] = (N, G)
             near = np.ascontiguousarray(W[B - 1::-1].transpose(1, 0, 2)).reshape(n, B * n)
-            fast = (near, C, B)
+            fast = (near, C, B, (N, G))
         self._fast_cache[dt] = fast
         return fast
 
-    def _blocked(self, near, window, C, B, out):
+    def _blocked(self, near, window, C, B, spectrum, out):
         """F_mem in blocks of B steps (where one product per step is costly: n^2 C >=
         BLOCK_MIN_MACS): at the first step of a block the *far* parts of its B forces,
         the terms of the velocities known then, come from one FFT correlation of the
@@ -310,18 +304,18 @@ class RadiationMemory:
                 out += blk[1][b]
                 np.negative(out, out=out)
                 return out
-        far = self._far_parts(window, B)
+        far = self._far_parts(window, B, spectrum)
         self._block = (self._count, far)
         np.negative(far[0], out=out)
         return out
 
-    def _far_parts(self, window, B):
+    def _far_parts(self, window, B, spectrum):
         """(B, n): row b = sum_s Wr[s] window[s + b] (window zero beyond its C rows), the
         part of the force b steps ahead that the known velocities make; Wr[s] = the
         weight block s of the chronological weight matrix.  A correlation, done as
         irfft(conj(rfft(Wr)) rfft(window)) on N >= C + B points (no wrap-around; the
-        spectrum conj(rfft(Wr)) made once per step size by :meth:`_fast_weights`)."""
-        N, G = self._spectra[self._ring_dt]
+        spectrum (N, conj(rfft(Wr))) made once per step size by :meth:`_fast_weights`)."""
+        N, G = spectrum
         X = np.fft.rfft(window, n=N, axis=0)                            # (N/2 + 1, n)
         Y = np.matmul(G, X[:, :, None])[:, :, 0]
         return np.fft.irfft(Y, n=N, axis=0)[:B]
@@ -345,36 +339,32 @@ class RadiationMemory:
         return (self.Kc[k] + self.K[k] * s
                 + (self.K[k + 1] - self.K[k]) * s ** 2 / (2 * self.h))
 
-    def _constant_weights(self, dt: float, m: int):
-        W = self._weights_cache.get(dt)
-        if W is None or W.shape[0] < m:
-            M = max(m, int(math.ceil(self.memory_time / dt)) + 1)
-            edges = dt * np.arange(M + 1)
-            # W[i] = Kc(edges[i + 1]) - Kc(edges[i]), WEIGHT_CHUNK edges at a time (the
-            # same numbers as np.diff of Kc at all edges, without its (M, n, n) temporaries)
-            W = np.empty((M, self.n, self.n))
-            for c0 in range(0, M, WEIGHT_CHUNK):
-                c1 = min(c0 + WEIGHT_CHUNK, M)
-                kc = self._kc(edges[c0:c1 + 1])
-                np.subtract(kc[1:], kc[:-1], out=W[c0:c1])
-            if len(self._weights_cache) > 4:
-                self._weights_cache.clear()
-            self._weights_cache[dt] = W
-        return W[:m]
+    def _weights(self, dt: float, m: int) -> np.ndarray:
+        """W (M, n, n), M = max(m, ceil(T_mem / dt) + 1): W[i] = Kc(tau_i+1) - Kc(tau_i), the
+        exact weight of the i-th most recent interval of a constant step dt, computed
+        WEIGHT_CHUNK edges at a time (the same numbers as np.diff of Kc at all edges,
+        without its (M, n, n) temporaries)."""
+        M = max(m, int(math.ceil(self.memory_time / dt)) + 1)
+        edges = dt * np.arange(M + 1)
+        W = np.empty((M, self.n, self.n))
+        for c0 in range(0, M, WEIGHT_CHUNK):
+            c1 = min(c0 + WEIGHT_CHUNK, M)
+            kc = self._kc(edges[c0:c1 + 1])
+            np.subtract(kc[1:], kc[:-1], out=W[c0:c1])
+        return W
 
-    def _weight_matrix(self, dt: float, m: int):
+    def _weight_matrix(self, dt: float, m: int) -> np.ndarray:
         """W of the constant step as one (n, M n) matrix on the chronological history:
-        column block s holds W[M - 1 - s] (None if m exceeds M)."""
+        column block s holds W[M - 1 - s] (cached per dt; M >= m)."""
         cached = self._wmat_cache.get(dt)
         if cached is None or cached.shape[1] < m * self.n:
-            self._constant_weights(dt, m)
-            W = self._weights_cache.pop(dt)      # kept once, in this layout (memory)
+            W = self._weights(dt, m)
             M = W.shape[0]
             cached = np.ascontiguousarray(W[::-1].transpose(1, 0, 2)).reshape(self.n, M * self.n)
             if len(self._wmat_cache) > 4:
                 self._wmat_cache.clear()
             self._wmat_cache[dt] = cached
-        return cached if cached.shape[1] >= m * self.n else None
+        return cached
 
     def force(self) -> np.ndarray:
         """F_mem (n,) at the end of the last interval (0 before any step)."""
@@ -392,38 +382,30 @@ class RadiationMemory:
         if m == 0:
             return np.zeros(self.n)
         if self._run <= self._start:
-            # one step size over the whole history: one (n, C n) @ (C n,) BLAS product on
-            # the ring's chronological window of the last C velocities (zeros before the
-            # first interval; the intervals dropped beyond the memory time have zero
-            # weight), into a preallocated vector
+            # one step size over the whole history: the ring's chronological window of the
+            # last C velocities (zeros before the first interval; the intervals dropped
+            # beyond the memory time have zero weight) by one (n, C n) @ (C n,) BLAS
+            # product, or in blocks (:meth:`_blocked`), into a preallocated vector
             dt = float(self._D[self._start])
-            Wdt, Wm, C, B = self._wm
-            if Wdt != dt or Wm is None or C < m:
-                Wm, C, B = self._fast_weights(dt, m)
-                self._wm = (dt, Wm, C, B)
-            if Wm is not None:
-                if self._ring_dt != dt or self._ring.shape[0] != 2 * C:
-                    self._fill_ring(dt, C)
-                pos = self._ring_pos
-                out = self._buf
-                window = self._ring[pos:pos + C]
-                if B:
-                    return self._blocked(Wm, window, C, B, out)
-                np.dot(Wm, window.reshape(-1), out=out)
-                np.negative(out, out=out)
-                return out
+            W, C, B, spectrum = self._fast_weights(dt, m)
+            if self._ring_dt != dt or self._ring.shape[0] != 2 * C:
+                self._fill_ring(dt, C)
+            pos = self._ring_pos
+            out = self._buf
+            window = self._ring[pos:pos + C]
+            if B:
+                return self._blocked(W, window, C, B, spectrum, out)
+            np.dot(W, window.reshape(-1), out=out)
+            np.negative(out, out=out)
+            return out
         V = self._V[self._start:self._end][::-1]          # most recent first
         D = self._D[self._start:self._end][::-1]
         if np.ptp(D) <= 1e-12 * D[0]:
-            dt = float(D[0])
-            Wm = self._weight_matrix(dt, m)
-            if Wm is not None:
-                Vc = self._V[self._start:self._end]
-                return -(Wm[:, Wm.shape[1] - m * self.n:] @ Vc.reshape(-1))
-            W = self._constant_weights(dt, m)
-        else:
-            edges = np.concatenate([[0.0], np.cumsum(D)])
-            W = np.diff(self._kc(edges), axis=0)
+            Wm = self._weight_matrix(float(D[0]), m)
+            Vc = self._V[self._start:self._end]
+            return -(Wm[:, Wm.shape[1] - m * self.n:] @ Vc.reshape(-1))
+        edges = np.concatenate([[0.0], np.cumsum(D)])
+        W = np.diff(self._kc(edges), axis=0)
         # batched (n x n) @ (n,) products summed over the history: no copy of W
         # (tensordot would transpose and copy the whole (m, n, n) weight array per call)
         return -np.einsum("mij,mj->i", W, V, optimize=False)
@@ -490,20 +472,23 @@ class HydroModel:
         self.hydro_side = bool(hydro_side)
         self.A_inf = c.added_mass_inf.copy()
         self.C = c.hydrostatic_stiffness.copy()
+        n = self.n
+        self._w = np.zeros(n)
+        self._a = np.zeros(n)
+        # the outputs, computed in place (the Hydro FMU's output variables are views of
+        # them): y = [F_exc, eta, F_rad, F]
+        self.y = np.zeros(3 * n + 1)
+        self._exc_eta = self.y[:n + 1]
+        self.views = dict(F_exc=self.y[:n], F_rad=self.y[n + 1:2 * n + 1],
+                          F=self.y[2 * n + 1:])
         self.reset()
 
     def reset(self) -> None:
         """Back to rest at the start time."""
         self.time = self.start_time
         self.memory.reset()
-        n = self.n
-        self._w = np.zeros(n)
-        self._a = np.zeros(n)
-        # the outputs, computed in place: y = [F_exc, eta, F_rad, F] (views below)
-        self.y = np.zeros(3 * n + 1)
-        self._exc_eta = self.y[:n + 1]
-        self.views = dict(F_exc=self.y[:n], F_rad=self.y[n + 1:2 * n + 1],
-                          F=self.y[2 * n + 1:])
+        self._w[:] = 0.0
+        self._a[:] = 0.0
         self._update()
 
     def get_state(self) -> dict:
@@ -541,8 +526,8 @@ class HydroModel:
     def advance(self, v, dt: float, w=None, a=None) -> None:
         """:meth:`step` without the input checks and the copies: the outputs are computed
         into ``y`` (``views``: F, F_exc, F_rad; eta = y[n]).  v, w, a: float (n,) arrays,
-        dt > 0 (the Hydro FMU checks the outputs instead, one sum, and names a non-finite
-        input only then)."""
+        dt > 0 (the Hydro FMU refuses a non-finite input by one sum before it calls this,
+        and checks the outputs by one sum after)."""
         if w is not None:
             self._w[:] = w
         if a is not None:

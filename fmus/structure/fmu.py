@@ -82,8 +82,7 @@ class _StructureSlave(HydroelasticSlave):
         if self.core is None:
             raise ModelError("doStep before initialisation ended")
         core, F = self.core, self.F
-        if not math.isfinite(np.add.reduce(F)):        # refused before the state moves
-            check_finite("F", F)
+        check_finite("F", F)                 # refused before the state moves (one sum)
         if self.force_interpolation == 1:
             core.advance(self.F_previous, step_size, F)
         else:

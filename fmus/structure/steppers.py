@@ -63,7 +63,6 @@ class DuhamelStepper:
         self._x = np.zeros(4 * n)          # [eta, eta', p0, p1]: the step's input
         self.s = self._x[:2 * n]            # the state [eta, eta'] (a view)
         self._sn = np.zeros(2 * n)
-        self._acc = np.zeros(n)
         self._damp = 2 * self.zeta * self.omega
         self._stiff = self.omega ** 2
 
@@ -126,13 +125,9 @@ class DuhamelStepper:
         n = self.omega.size
         return self._x[2 * n:3 * n], self._x[3 * n:]
 
-    def acceleration(self, p, out=None):
-        if out is None:
-            return p - self._damp * self.eta_dot - self._stiff * self.eta
-        np.multiply(self._damp, self.eta_dot, out=out)
-        np.subtract(p, out, out=out)
-        out -= self._stiff * self.eta
-        return out
+    def acceleration(self, p):
+        """eta'' = p - 2 zeta omega eta' - omega^2 eta under the load p now."""
+        return p - self._damp * self.eta_dot - self._stiff * self.eta
 
     def get_state(self):
         return (self.eta.copy(), self.eta_dot.copy())
@@ -232,9 +227,7 @@ class NewmarkStepper:
         x = self._x
         d0, v0, a0 = x[:n], x[n:2 * n], x[2 * n:]
         b1, b2, b3, b4, t, _ = self._b
-        a = self.consistent_acceleration(F0, out=b4)
-        if a is not a0:
-            a0[:] = a
+        a0[:] = self.consistent_acceleration(F0, out=b4)
         # rhs = F1 + M (d0 / (al h^2) + v0 / (al h) + (0.5 / al - 1) a0)
         #          + C (de / (al h) d0 + (de / al - 1) v0 + 0.5 h (de / al - 2) a0)
         np.divide(d0, al * h * h, out=b1)
