@@ -154,6 +154,7 @@ class _Master(_Setup, _Stepping, _Recording):
                 raise self._fmu_error(exc, u, "instantiate") from exc
             u.state = "instantiated"
             u.bind()
+            u.c_h.value = self.h                # the step size: the same for the whole run
 
     def _initialize(self):
         sys_ = self.system
@@ -183,9 +184,7 @@ class _Master(_Setup, _Stepping, _Recording):
             u.fmu.exitInitializationMode()
             u.state = "initialized"
         self._read_all(check=True)
-        self.U_n[:] = self.Y
-        self.U_nm1[:] = self.Y
-        self.U_nm2[:] = self.Y
+        self.U_hist[:] = self.Y
         self._record(self.t0, 0, 0.0)
 
     def _release(self):
@@ -233,7 +232,6 @@ class _Master(_Setup, _Stepping, _Recording):
     def _do_step(self, u, t, flag):
         self.current = u
         u.c_t.value = t
-        u.c_h.value = self.h
         st = u.fmi_do_step(u.cv, u.c_t, u.c_h, u.c_flag[flag])
         if st > 1:
             check_status(st, "fmi2DoStep")
@@ -266,7 +264,6 @@ class _Master(_Setup, _Stepping, _Recording):
                 self.progress(done)
             if interrupt.pending is not None:
                 interrupt.check()
-        self.recording = True
         self.status = "completed"
         if self.not_converged:
             LOG.warning("iterative scheme: %d of %d steps did not converge to tolerance %.3e "

@@ -58,6 +58,7 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
+from .files import atomic_path
 from .system import System, SystemDescriptionError
 from .variables import model_descriptions, unit_of
 
@@ -255,11 +256,12 @@ def model_description_tree(md, ports) -> ET.ElementTree:
     return ET.ElementTree(root)
 
 
-def write_model_descriptions(system: System, plan: PortPlan) -> dict:
-    """Write ``<modelName>_OspModelDescription.xml`` beside each FMU that has ports.
+def write_model_descriptions(system: System, plan: PortPlan) -> None:
+    """Write ``<modelName>_OspModelDescription.xml`` beside each FMU that has ports (each
+    file written beside and moved in place).
 
     Components that share an FMU (or a model name in one folder) share the
-    file; their ports must then be the same.  Returns ``{path: [components]}``.
+    file; their ports must then be the same.
     """
     mds = model_descriptions(system)
     files = {}
@@ -276,10 +278,10 @@ def write_model_descriptions(system: System, plan: PortPlan) -> dict:
             files[path][0].append(comp.name)
             continue
         files[path] = ([comp.name], ports)
-        model_description_tree(mds[comp.name], ports).write(path, encoding="UTF-8",
-                                                             xml_declaration=True)
+        with atomic_path(path) as tmp:
+            model_description_tree(mds[comp.name], ports).write(tmp, encoding="UTF-8",
+                                                                 xml_declaration=True)
         LOG.info("wrote %s (%d ports)", path, len(ports))
-    return {p: comps for p, (comps, _) in files.items()}
 
 
 def group_connection_elements(plan: PortPlan) -> list:
@@ -310,7 +312,7 @@ def _groups(root) -> dict:
     return out
 
 
-def model_description_problems(path, fmu) -> list[str]:
+def model_description_problems(path, fmu, md=None) -> list[str]:
     """Problems of an OSP model description against the FMU's modelDescription.xml.
 
     Checked: it parses; root ``OspModelDescription`` in the OSP-IS 1.0.0
@@ -323,10 +325,11 @@ def model_description_problems(path, fmu) -> list[str]:
     a force / torque and a linear / angular velocity; every unit defined has
     the FMU's SI exponents for it; the ports are in the schema's order.
 
-    Returns a list of messages (empty: no problem).
+    ``md``: the FMU's model description if the caller has read it already.  Returns a
+    list of messages (empty: no problem).
     """
     path = Path(path)
-    md = read_model_description(str(fmu))
+    md = read_model_description(str(fmu)) if md is None else md
     where = path.name
     try:
         root = ET.parse(path).getroot()
@@ -461,7 +464,7 @@ def osp_problems(osp_xml) -> list[str]:
         mdp = _find_model_description(fmu, osp_xml.parent, md.modelName)
         groups = {}
         if mdp is not None:
-            problems += model_description_problems(mdp, fmu)
+            problems += model_description_problems(mdp, fmu, md)
             groups = {n: els[0] for n, els in _groups(ET.parse(mdp).getroot()).items()}
         sims[s.get("name")] = (vars_, groups, mdp)
     targets = {}

@@ -140,47 +140,40 @@ def _combine(out: np.ndarray, weights, arrays, scratch: np.ndarray) -> None:
 class _Stepping:
     """One communication step of :class:`orchestrator.master._Master` (a mixin).
 
-    Uses the master's interface arrays (``U_n``, ``U_nm1``, ``U_nm2``, ``Y``,
-    ``W_mean``, ``W_end``, ``G``, ``R`` ...), its units in ``sequence`` and its
+    Uses the master's interface arrays (``U_hist``, whose rows are ``U_n``, ``U_nm1``,
+    ``U_nm2``; ``Y``, ``W_mean``, ``W_end``, ``G``, ``R`` ...), its units in ``sequence`` and its
     exchange methods ``_set_inputs``, ``_read``, ``_read_all`` and ``_do_step``.
     """
 
-    def _predict(self, p, mean=True, end=True):
-        hist = (self.U_n, self.U_nm1, self.U_nm2)
+    def _predict(self, p, mean, end):
         if mean:
-            _combine(self.W_mean, MEAN_WEIGHTS[p], hist, self.scratch)
+            _combine(self.W_mean, MEAN_WEIGHTS[p], self.U_hist, self.scratch)
         if end:
-            _combine(self.W_end, END_WEIGHTS[p], hist, self.scratch)
+            _combine(self.W_end, END_WEIGHTS[p], self.U_hist, self.scratch)
 
-    def _explicit_plan(self):
-        """What an explicit step needs to compute, from the wiring (once): whether any
-        input takes a predicted step mean / end value, and for Gauss-Seidel which
-        units' fresh outputs a later unit takes as end value / step mean.  Values
-        nobody reads are not computed (the inputs are the same)."""
+    def _explicit_plan(self, position, owner):
+        """What an explicit step needs to compute, from the wiring (made once with it:
+        ``position`` of each unit in ``sequence``, ``owner`` the position of each interface
+        value's source): whether any input takes a predicted step mean / end value, and
+        for Gauss-Seidel which units' fresh outputs a later unit takes as end value / step
+        mean.  Values nobody reads are not computed (the inputs are the same)."""
         gs = self.kind == "gauss-seidel"
-        position = {u.name: i for i, u in enumerate(self.sequence)}
-        owner = {}
-        for u in self.units:
-            for k in range(u.if_slice.start, u.if_slice.stop):
-                owner[k] = u
         pred_mean = pred_end = False
         fresh = {u.name: [False, False] for u in self.units}     # (end, mean) of followers
         for u in self.units:
             for k in u.in_src:
-                src = owner[int(k)]
-                if gs and position[src.name] < position[u.name]:
+                src = self.sequence[owner[int(k)]]
+                if gs and owner[int(k)] < position[u.name]:
                     fresh[src.name][0 if u.end_mode else 1] = True
                 elif u.end_mode:
                     pred_end = True
                 else:
                     pred_mean = True
-        self._xplan = (pred_mean, pred_end,
-                       [(u, fresh[u.name][0], fresh[u.name][1]) for u in self.sequence])
-        return self._xplan
+        return (pred_mean, pred_end,
+                [(u, fresh[u.name][0], fresh[u.name][1]) for u in self.sequence])
 
     def _step_explicit(self, n, t):
-        plan = getattr(self, "_xplan", None) or self._explicit_plan()
-        pred_mean, pred_end, sequence = plan
+        pred_mean, pred_end, sequence = self._xplan
         p = min(self.p_max, n)
         self._predict(p, pred_mean, pred_end)
         gs = self.kind == "gauss-seidel"
@@ -210,7 +203,7 @@ class _Stepping:
             for u in self.units:
                 self.current = u
                 states.append(u.fmu.getFMUstate())
-            _combine(self.G, END_WEIGHTS[p], (self.U_n, self.U_nm1, self.U_nm2), self.scratch)
+            _combine(self.G, END_WEIGHTS[p], self.U_hist, self.scratch)
             self.relax.reset()
             k, rel = self._iterate(n, t, states)
             np.maximum(self.Yscale, np.abs(self.Y), out=self.Yscale)

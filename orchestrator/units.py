@@ -327,7 +327,8 @@ class _Unit:
         self.c_flag = (ctypes.c_int(0), ctypes.c_int(1))   # noSetFMUStatePriorToCurrentPoint
 
     def release(self):
-        """Terminate and free the instance as far as its state allows; remove the unpacked FMU."""
+        """Terminate and free the instance as far as its state allows (its unpacked folder
+        stays for the next run of the process: :func:`release_unpacked`)."""
         if self.state == "fatal":
             # FMI 2.0: after fmi2Fatal no function of the instance may be called, not
             # even fmi2FreeInstance; the instance is leaked on purpose.  (pythonfmu

@@ -176,13 +176,14 @@ class _Setup:
         self.sequence = [self.by_name[name] for name in order]
         # interface values fed to an FMU that steps before their source: the
         # iterated ones of a Gauss-Seidel iteration (all of them for Jacobi)
+        position = {u.name: i for i, u in enumerate(self.sequence)}
+        owner = np.zeros(n, dtype=np.intp)     # the position of each interface value's source
+        for u in self.units:
+            owner[u.if_slice] = position[u.name]
+        self._xplan = self._explicit_plan(position, owner)
         self.feedback = np.ones(n)
         if self.gs_iteration:
             self.feedback[:] = 0.0
-            position = {u.name: i for i, u in enumerate(self.sequence)}
-            owner = np.zeros(n, dtype=np.intp)
-            for u in self.units:
-                owner[u.if_slice] = position[u.name]
             for u in self.units:
                 for s in u.in_src:
                     if owner[s] > position[u.name]:
