@@ -50,12 +50,12 @@ def run(steepnesses, periods: int) -> list[dict]:
             r = wave_run(issc, "modal", 1.0, prepared=p, steepness=s, periods=periods)
             h = r.harmonics[2 + j]
             A = h["wave_amplitude"]
-            scale = issc.scales(A)["M"]
+            scale = issc.scales(A)["M"]            # (the harmonics' own, for the linear VBM)
             lin = float(r.reference["M"][j])
             rows.append(dict(steepness=s, A=A, still_water=h["still_water"], sag=h["sag"],
                              hog=h["hog"], sag_over_hog=h["sag"] / h["hog"], h1=h["h1"],
-                             linear=lin, mean=h["mean"], sag_nd=h["sag"] / scale,
-                             hog_nd=h["hog"] / scale, h1_nd=h["h1"] / scale,
+                             linear=lin, mean=h["mean"], sag_nd=h["sag_nd"],
+                             hog_nd=h["hog_nd"], h1_nd=h["h1_nd"],
                              linear_nd=lin / scale, wall_s=time.perf_counter() - t0))
             print(_line(rows[-1]), flush=True)
     return rows

@@ -110,8 +110,8 @@ def setup(case_name="paper_barge", dt=0.05, memory=120.0, lol=1.0):
     j = case.midship_section
     xs = case.x_sections[j]
     Mrow = EI * _modes(np.array([xs - x0]), L, x_g - x0, roots, 2)[:, 0]
-    return dict(case=case, omega=omega, zeta=zeta, psi=psi, Phi=Phi, G0=G0, G1=G1, w=w,
-                ramp=3 * T, Xw=Xw, Wk=Wk, Mrow=Mrow, dt=dt, n=len(dofs))
+    return dict(psi=psi, Phi=Phi, G0=G0, G1=G1, w=w, ramp=3 * T, Xw=Xw, Wk=Wk, Mrow=Mrow,
+                dt=dt, n=len(dofs))
 
 
 def run_plain(n_steps, **kw):

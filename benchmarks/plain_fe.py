@@ -12,7 +12,7 @@ equilibrium of the free body aft of the section (nodal loads spread as hat
 functions).  The coupling is the co-simulation default's, explicitly (see
 :mod:`benchmarks.plain`).
 
-    python benchmarks/plain_fe.py [--steps N]
+    python benchmarks/plain_fe.py [--steps N] [--dt DT] [--memory T] [--lol L]
 """
 from __future__ import annotations
 
@@ -108,6 +108,11 @@ def setup(case_name="paper_barge", dt=0.05, memory=120.0, lol=1.0):
     Xw = np.array([np.interp(om_w, om, X[:, i].real) + 1j * np.interp(om_w, om, X[:, i].imag)
                    for i in range(nn)]) * case.wave_amplitude
     K_irf = ds["irf"].transpose("time", "influenced_dof", "radiating_dof").sel(**sel).values
+    t_irf = ds["time"].values
+    h_irf = t_irf[1] - t_irf[0]
+    if abs(dt - h_irf) > 1e-12 or memory > t_irf[-1] + 1e-9:
+        raise SystemExit(f"the plain script takes dt = the IRF step {h_irf} s and memory "
+                         f"<= {t_irf[-1]} s")
     n_mem = int(round(memory / dt))
     Wk = 0.5 * dt * (K_irf[1:n_mem + 1] + K_irf[:n_mem])
     return dict(Mt=Mt, C=C, Kt=Kt, Mc=sla.cho_factor(Mt), LU=sla.lu_factor(Keff), w=w,

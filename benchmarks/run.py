@@ -12,7 +12,7 @@ extrapolation), in a subprocess of its own (``--one``, OpenBLAS one thread):
 * **plain script** (:mod:`benchmarks.plain` for the modal model, :mod:`benchmarks.plain_fe`
   for the FE model, convolution): the model as an engineer writes it without FMI,
   sharing no code with the FMU runtime; its midship VBM is checked against the
-  co-simulation's (max |dM| / max |M|, to be below 1e-3).  It is the yardstick of
+  co-simulation's (max |dM| / max |M|, reported: 1.9e-11 modal, 2.1e-10 FE).  It is the yardstick of
   both rows (convolution, state space) of its structure.
 * **same cores** (``monolithic``): the FMUs' physics cores stepped directly in the
   co-simulation default's order, by the calls the FMUs make (``advance``,
@@ -32,7 +32,8 @@ extrapolation), in a subprocess of its own (``--one``, OpenBLAS one thread):
   get of each FMU and, inside the FMUs, the adapters' Python (pythonfmu's methods,
   ``fmu_support``, the FMU classes' ``step``) and the cores, in us per step:
   where each microsecond of the exchange goes (``per_call``).
-* peak memory: ``ru_maxrss`` of the subprocess.
+* peak memory: ``ru_maxrss`` of the subprocess, and of a default ``wave_run`` of each
+  structure in a subprocess of its own (``--default-run``).
 
 Then the wall and CPU time of the 28-point RAO sweep of both structures (convolution
 and state space, 2 processes) and of one 3-hour JONSWAP sea state (modal, default
@@ -103,7 +104,6 @@ def monolithic(case, structure, ds, omega, h, n_steps, radiation, memory_time):
     st = structure_from_case(case, structure, added_mass_inf=A_inf)
     wave = regular_wave(case.wave_amplitude, omega, float(case.headings[0]), 0.0, 3 * T)
     hy = HydroModel(coefficients(ds), wave, memory_time=memory_time, radiation=radiation)
-    xs = list(case.x_sections)
     j = case.midship_section
     # the calls the FMUs make: advance (no input checks) and outputs computed in place
     F_prev = hy.outputs()["F"]
@@ -187,7 +187,7 @@ def cosimulation(p, structure, omega, h, n_steps, radiation, memory_time, record
     step = clock.step_seconds()
     j = case.midship_section
     return dict(seconds_total=wall, step_ms=1e3 * step, steps_per_s=1.0 / step,
-                record_every=record_every), ds[f"structure.M[{j + 1}]"].values, master
+                record_every=record_every), ds[f"structure.M[{j + 1}]"].values
 
 
 def per_call(p, structure, omega, h, n_steps, radiation, memory_time) -> dict:
@@ -287,9 +287,9 @@ def run_one(cfg: dict) -> dict:
         mono, M_mono = monolithic(case, structure, p.database, omega, h, n_steps, radiation,
                                   MEMORY)
         monos.append(mono)
-        co, M_co, _ = cosimulation(p, structure, omega, h, n_steps, radiation, MEMORY)
+        co, M_co = cosimulation(p, structure, omega, h, n_steps, radiation, MEMORY)
         cos.append(co)
-        fast, _, _ = cosimulation(p, structure, omega, h, n_steps, radiation, MEMORY,
+        fast, _ = cosimulation(p, structure, omega, h, n_steps, radiation, MEMORY,
                                   record_every=10)
         fasts.append(fast)
     calls = per_call(p, structure, omega, h, min(n_steps, 2000), radiation, MEMORY)
@@ -319,7 +319,7 @@ def run_one(cfg: dict) -> dict:
                 state_space_order=order, peak_rss_mb=_maxrss_mb())
 
 
-def run_default_memory(structure: str) -> dict:
+def default_run(structure: str) -> dict:
     from hydroelastic.studies.runs import wave_run
     t0 = time.perf_counter()
     r = wave_run(CASE, structure, LOL)
@@ -527,7 +527,7 @@ def main(argv=None) -> int:
         print(json.dumps(run_one(json.loads(args.one))))
         return 0
     if args.default_run:
-        print(json.dumps(run_default_memory(args.default_run)))
+        print(json.dumps(default_run(args.default_run)))
         return 0
     if args.sweep:
         print(json.dumps(rao_sweep_timing(args.sweep)))

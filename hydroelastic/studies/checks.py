@@ -67,14 +67,14 @@ def check_step(omega: float, dt: float, scheme_name: str = "gauss-seidel",
     return n
 
 
-def short_record(omega: float, periods: float, ramp_periods: float, window: int,
-                 what: str = "--t-end") -> str | None:
+def short_record(omega: float, periods: float, ramp_periods: float,
+                 window: int) -> str | None:
     """Why a record of ``periods`` wave periods is too short for the steady-amplitude fit,
     or None when it is long enough.
 
     The fit needs the ``ramp_periods`` start ramp and two ``window``-period windows after
     it (the last one and the one the settle test compares it with).  The reason names the
-    periods the record holds, the periods the fit needs and the record length ``what``
+    periods the record holds, the periods the fit needs and the ``--t-end`` the record
     must reach, in seconds (the one rule; :func:`check_record` raises it)."""
     need = ramp_periods + 2 * window
     if periods >= need * (1 - 1e-9):
@@ -82,7 +82,7 @@ def short_record(omega: float, periods: float, ramp_periods: float, window: int,
     T = 2 * math.pi / omega
     return (f"the record holds {periods:.3g} wave periods ({periods * T:.4g} s); the "
             f"steady-amplitude fit needs the {ramp_periods:g}-period start ramp plus two "
-            f"{window}-period windows = {need:g} periods, i.e. {what} >= "
+            f"{window}-period windows = {need:g} periods, i.e. --t-end >= "
             f"{_round_up(need * T):.4g} s")
 
 
