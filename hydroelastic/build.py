@@ -22,10 +22,20 @@ from .case import STRUCTURES, basis_of, resolve
 from .structure import basis_from_case, beam_from_case
 
 
-def structure_config(case, kind: str, basis: str, beam=None) -> dict:
-    """The ``config.json`` of a structure FMU."""
+def _interface(case, basis: str, beam=None, interface=None):
+    """The case's interface basis ``basis`` (``interface`` when given: it must be one)."""
+    if interface is None:
+        return basis_from_case(case, basis, beam)
+    if interface.kind != basis:
+        raise ValueError(f"the interface basis given is {interface.kind!r}, not {basis!r}")
+    return interface
+
+
+def structure_config(case, kind: str, basis: str, beam=None, interface=None) -> dict:
+    """The ``config.json`` of a structure FMU (``beam``, ``interface``: the case's beam and
+    interface basis when already built)."""
     beam = beam or beam_from_case(case)
-    b = basis_from_case(case, basis, beam)
+    b = _interface(case, basis, beam, interface)
     units, force_units = dof_units(basis, b.n_dof)
     x_dof = [float("nan")] * b.n_dof if basis == "modal" else b.x_nodes.tolist()
     # DefaultExperiment: 20 periods of the first elastic dry mode, 50 steps each (with no
@@ -59,13 +69,15 @@ def build_structure_fmu(case, kind: str, out_dir, basis: str | None = None, data
     basis = basis or basis_of(kind)
     if kind == "fem" and basis != "stations":
         raise ValueError(f"the FE structure has a stations interface basis, not {basis!r}")
-    config = structure_config(case, kind, basis)
+    beam = beam_from_case(case)
+    interface = basis_from_case(case, basis, beam)
+    config = structure_config(case, kind, basis, beam, interface)
     data = {}
     db_key = None
     if database is not None:
         from .hydrodynamics.database import basis_matches
         sig = database.attrs.get("basis_signature")
-        if not basis_matches(database, basis_from_case(case, basis)):
+        if not basis_matches(database, interface):
             raise ValueError(
                 f"hydrodynamic database basis {database.attrs.get('basis_kind')!r} "
                 f"(signature {sig}) does not match the {kind} structure's {basis} basis "
@@ -108,7 +120,8 @@ def hydro_config(case, basis: str, database, *, fk_panel_size=None) -> tuple[dic
 
 
 def froude_krylov_data(case, basis: str, database, dofs, *, panel_size=None,
-                       freeboard=None) -> tuple[dict, dict]:
+                       freeboard=None, beam=None, interface=None,
+                       still_water=None) -> tuple[dict, dict]:
     """What the Hydro FMU's nonlinear Froude-Krylov model needs (docs/nonlinear-loads.md).
 
     - ``fk_triangles`` (n, 3, 3): the immersed hull (:func:`hull_mesh`; the box with
@@ -121,6 +134,9 @@ def froude_krylov_data(case, basis: str, database, dofs, *, panel_size=None,
       beam's quadrature, A(x) the exact sections of the hull): the still-water load;
     - ``diffraction_real``, ``diffraction_imag``: the database's diffraction force
       (omega, wave_direction, dof), the excitation without its Froude-Krylov part.
+
+    ``beam``, ``interface``, ``still_water``: the case's beam, interface basis and
+    :func:`still_water_loads` when already computed (default: built here).
     """
     from fmus.hydro.froude_krylov import projected_areas, triangles_of, with_deck
     from .hydrodynamics.mesh import hull_mesh
@@ -129,10 +145,13 @@ def froude_krylov_data(case, basis: str, database, dofs, *, panel_size=None,
     mesh = hm.mesh.merged() if hasattr(hm.mesh, "merged") else hm.mesh
     freeboard = case.draft if freeboard is None else float(freeboard)
     tri = with_deck(triangles_of(mesh.vertices, mesh.faces), freeboard)
-    b = basis_from_case(case, basis)
+    if still_water is None:          # the beam's quadrature and mass (a modal basis's too)
+        beam = beam or beam_from_case(case)
+    b = _interface(case, basis, beam, interface)
     n_x = case.n_elements * math.ceil(2000 / case.n_elements) + 1
     x = np.linspace(case.x_aft, case.x_fore, n_x)
-    weight, buoyancy = still_water_loads(case, basis)
+    weight, buoyancy = (still_water_loads(case, basis, beam=beam, interface=b)
+                        if still_water is None else still_water)
     D = database["diffraction_force"].transpose("omega", "wave_direction", "influenced_dof")
     D = D.sel(influenced_dof=list(dofs)).values
     config = dict(rho=case.rho, g=case.g, x_ref=float(database.attrs["phase_reference_x"]),
@@ -145,13 +164,15 @@ def froude_krylov_data(case, basis: str, database, dofs, *, panel_size=None,
     return config, data
 
 
-def still_water_loads(case, basis: str) -> tuple[np.ndarray, np.ndarray]:
+def still_water_loads(case, basis: str, *, beam=None,
+                      interface=None) -> tuple[np.ndarray, np.ndarray]:
     """(weight, buoyancy) on the interface dofs: -g int m phi_i dx and rho g int A phi_i dx
-    (the beam's quadrature, A(x) the exact sections of the hull at the draft)."""
+    (the beam's quadrature, A(x) the exact sections of the hull at the draft; ``beam``,
+    ``interface``: the case's beam and interface basis when already built)."""
     from .hydrodynamics.hull_geometry import hull_sections
-    beam = beam_from_case(case)
+    beam = beam or beam_from_case(case)
     xq, wq = beam.quadrature()
-    phi_q = basis_from_case(case, basis, beam)(xq)
+    phi_q = _interface(case, basis, beam, interface)(xq)
     return (-case.g * phi_q @ (wq * beam.m(xq)),
             case.rho * case.g * phi_q @ (wq * hull_sections(case).area(xq)))
 

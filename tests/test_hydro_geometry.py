@@ -89,3 +89,44 @@ def test_missing_and_unreadable_mesh(tmp_path):
     from hydroelastic.hydrodynamics.hull_geometry import _load_triangles
     with pytest.raises(HullGeometryError, match="no such file"):
         _load_triangles(str(tmp_path / "nope.hst"), "hydrostar", 1.0)
+
+
+def test_a_mesh_hull_lid_close_to_the_bottom_is_judged_like_a_box_lid(issc, caplog):
+    """A mesh hull's lid panels are known only once the mesh is read: the plan then
+    carries them, and a lid as close to the bottom as a box's gets the box's warning
+    (draft / lid panel 0.25 to 1) or error (below 0.25), not a TypeError."""
+    import dataclasses
+    import logging
+    from hydroelastic.case_checks import CaseError
+    from hydroelastic.hydrodynamics.database import check_for_database
+    from hydroelastic.hydrodynamics.mesh import LID_CLEARANCE_GOOD, LID_CLEARANCE_MIN
+    box = resolve("paper_barge")
+    for draft, refused in ((3.0, False), (1.0, True)):
+        ship = dataclasses.replace(issc, draft=draft, lid=True)
+        caplog.clear()
+        with caplog.at_level(logging.WARNING):
+            if refused:
+                with pytest.raises(CaseError, match=r"lid's panels of 4.67\d* m would sit 1 m "
+                                                    r"above the bottom.*0.214 < 0.25"):
+                    check_for_database(ship)
+                continue
+            hull = check_for_database(ship)
+        plan = hull.info["plan"]
+        lps = hull.info["lid_panel_size"]            # twice the median panel diameter
+        assert plan.panel_size == lps and plan.lid_clearance == draft / lps
+        assert LID_CLEARANCE_MIN < plan.lid_clearance < LID_CLEARANCE_GOOD
+        assert plan.attrs()["lid_clearance_ratio"] == draft / lps
+        ship_warnings = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"
+                         and "expect the damping a few % high" in r.getMessage()]
+        assert len(ship_warnings) == 1 and "0.642 < 1.0" in ship_warnings[0]
+        # the box with the same clearance: the same warning
+        caplog.clear()
+        with caplog.at_level(logging.WARNING):
+            check_for_database(dataclasses.replace(box, lid=True,
+                                                   panel_size=box.draft / plan.lid_clearance))
+        assert any("expect the damping a few % high" in r.getMessage() and "0.642 < 1.0"
+                   in r.getMessage() for r in caplog.records)
+    # and the box with the mesh's refused clearance (1 m / lid panels) is refused too
+    with pytest.raises(CaseError, match=r"lid would sit 5.732 m above the bottom panels.*"
+                                        r"0.214 < 0.25"):
+        check_for_database(dataclasses.replace(box, lid=True, panel_size=box.draft * lps))

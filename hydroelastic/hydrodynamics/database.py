@@ -46,6 +46,7 @@ structural damping or the output sections do not change a database
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import logging
@@ -209,8 +210,8 @@ def check_for_database(case, *, coarse: bool = False, omegas=None, panel_size=No
     """
     from ..case_checks import (MAX_N_OMEGA, CaseError, check_case, check_hull, mesh_triangles,
                                quiet_mesh_reader)
-    from .mesh import LID_CLEARANCE_GOOD, LID_CLEARANCE_MIN, MeshError, hull_mesh
-    check_case(case)
+    from .mesh import LID_CLEARANCE_GOOD, MeshError, hull_mesh
+    check_case(case)                  # hydro.lid among the rest: build_plan cannot fail
     if omegas is not None:
         w = np.asarray(omegas, dtype=float).ravel()
         if not 1 <= w.size <= MAX_N_OMEGA or not np.all(np.isfinite(w) & (w > 0)):
@@ -231,34 +232,29 @@ def check_for_database(case, *, coarse: bool = False, omegas=None, panel_size=No
                 f"finite-depth Green function fails below k h = {MIN_KH_FINITE_DEPTH} "
                 f"(0.05 rad/s at 58.5 m failed after a 21 min solve); allowed: omega_min >= "
                 f"{w_ok:.3g} rad/s")
-    ps = panel_size
-    if ps is None and case.mesh_file is None:
-        ps = case.panel_size * (2 if coarse else 1)
     if case.mesh_file is not None:
         mesh_triangles(case)          # a malformed file: CaseError naming the path only
-    try:
-        plan = build_plan(case, coarse=coarse, omegas=omegas, panel_size=panel_size)
-    except MeshError as err:
-        raise CaseError(str(err)) from None
+    plan = build_plan(case, coarse=coarse, omegas=omegas, panel_size=panel_size)
     if plan.lid_too_close:
         raise CaseError(plan.lid_error(case.draft))
     try:
         with quiet_mesh_reader():
-            hull = hull_mesh(case, panel_size=ps, plan=plan)
+            hull = hull_mesh(case, panel_size=plan.panel_size, plan=plan)
     except MeshError as err:
         raise CaseError(f"hull: {err}") from None
     lps = hull.info.get("lid_panel_size")
-    if hull.lid is not None and lps:            # a mesh hull's lid: its size is known now
-        clearance = case.draft / lps
-        if clearance < LID_CLEARANCE_MIN:
-            raise CaseError(f"hull.mesh: the lid's panels of {lps:.3g} m sit {case.draft:g} m "
-                            f"above the bottom (draft / lid panel {clearance:.3g} < "
-                            f"{LID_CLEARANCE_MIN}); allowed: hydro.lid = false, or a smaller "
-                            f"lid panel (panel_size)")
-        hull.info["lid_clearance"] = clearance
-    if hull.lid is not None and hull.info.get("lid_clearance", plan.lid_clearance) < \
-            LID_CLEARANCE_GOOD:
+    if hull.lid is not None and plan.panel_size is None and lps:
+        # a mesh hull's lid: its panel size (twice the median panel diameter) is known now
+        plan = dataclasses.replace(plan, panel_size=float(lps),
+                                   lid_clearance=case.draft / float(lps))
+        hull.info["plan"] = plan
+        if plan.lid_too_close:
+            raise CaseError(plan.lid_error(case.draft))
+    if hull.lid is not None and plan.lid_clearance < LID_CLEARANCE_GOOD:
         LOG.warning("%s: %s", case.name, plan.lid_warning(case.draft))
+    no_lid = plan.no_lid_warning()
+    if no_lid:
+        LOG.warning("%s: %s", case.name, no_lid)
     w_res = resolved_omega(hull, case.g)
     check_hull(case, hull, w_res, explicit_grid=omegas is not None)
     if omegas is None and w_res < case.omega_max:
@@ -330,10 +326,7 @@ def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=Non
         "definition": "C_ij = rho g int b(x) phi_i(x) phi_j(x) dx, b = waterline breadth of "
                       "the BEM panel mesh (exact cuts at Gauss points)"})
     _add_basis(ds, basis)
-    plan = hull.info["plan"]
-    ds.attrs.update(plan.attrs())
-    ds.attrs["lid_clearance_ratio"] = float(min(hull.info.get("lid_clearance",
-                                                              plan.lid_clearance), 1e300))
+    ds.attrs.update(hull.info["plan"].attrs())   # a mesh hull's lid clearance included
     ds.attrs.update({
         "hull_draft": float(case.draft),
         "title": f"hydrodynamic database of {case.name} ({basis_kind} basis)",
@@ -475,8 +468,7 @@ def finish_database(ds: xr.Dataset, case, basis=None) -> xr.Dataset:
                       omega_range=(lo, top), candidates={"omega_inf_solve": cand},
                       reason=f"omega_inf_solve: positive definite; consistency not checked "
                              f"({n_in} frequencies in {lo:.3g}-{top:.4g} rad/s)")
-    ds["added_mass_inf"].attrs["long_name"] = "infinite-frequency added mass (omega = inf solve)"
-    apply_added_mass_inf(ds, choice)
+    apply_added_mass_inf(ds, choice)          # sets added_mass_inf(_bem) and their attrs
     if choice["source"] != "omega_inf_solve" and "ogilvie_error_added_mass" in ds.attrs \
             and np.isfinite(ds.attrs["ogilvie_error_added_mass"]):
         ogilvie_check(ds, OGILVIE_RANGE)        # the errors of the A_inf used

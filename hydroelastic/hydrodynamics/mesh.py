@@ -131,6 +131,7 @@ class MeshPlan:
     lid_clearance: float            # draft / panel size of the lid
     lid_setting: object             # the case's hydro.lid
     reason: str
+    mesh_hull: bool = False         # a mesh file's hull: panel_size is the lid's (once known)
 
     @property
     def thin(self) -> bool:
@@ -141,6 +142,11 @@ class MeshPlan:
     def legacy(self) -> bool:
         """The panelling of every database before these choices (uniform, with a lid)."""
         return self.lid and self.edge_panel_size is None and self.quadrature is None
+
+    @property
+    def irregular_inside(self) -> bool:
+        """The first irregular frequency falls inside the grid (with the margin)."""
+        return self.omega_irregular < IRREGULAR_MARGIN * self.omega_top
 
     @property
     def lid_too_close(self) -> bool:
@@ -170,21 +176,46 @@ class MeshPlan:
         alt = ("hydro.lid = false (or \"auto\")" if self.omega_irregular >= self.omega_top
                else f"hydro.omega_max below the irregular frequency {self.omega_irregular:.3g} "
                     f"rad/s with hydro.lid = false")
-        return (f"hydro.lid = {str(self.lid_setting).lower()}: the lid would sit {draft:g} m "
-                f"above the bottom panels of {self.panel_size:g} m (draft / panel size "
+        if self.mesh_hull:      # the mesh's panels are its own: only the lid's can change
+            where = (f"the lid's panels of {self.panel_size:g} m would sit {draft:g} m above "
+                     f"the bottom (draft / lid panel size")
+            smaller = (f"lid panels of at most {draft / LID_CLEARANCE_GOOD:.3g} m (the build's "
+                       f"panel_size; {draft / LID_CLEARANCE_MIN:.3g} m with a warning)")
+        else:
+            where = (f"the lid would sit {draft:g} m above the bottom panels of "
+                     f"{self.panel_size:g} m (draft / panel size")
+            smaller = (f"panels of at most {draft / LID_CLEARANCE_GOOD:.3g} m (hydro.panel_size; "
+                       f"{draft / LID_CLEARANCE_MIN:.3g} m with a warning)")
+        return (f"hydro.lid = {str(self.lid_setting).lower()}: {where} "
                 f"{self.lid_clearance:.3g} < {LID_CLEARANCE_MIN}): a lid that close inflates "
                 f"the damping (measured 3x for the 0.5 m plate with 3.75 m panels); allowed: "
-                f"{alt}, or panels of at most {draft / LID_CLEARANCE_GOOD:.3g} m "
-                f"(hydro.panel_size; {draft / LID_CLEARANCE_MIN:.3g} m with a warning); "
-                f"{self.reason}")
+                f"{alt}, or {smaller}; {self.reason}")
 
     def lid_warning(self, draft: float) -> str:
         """The warning of a lid used although close to the bottom."""
-        return (f"the lid sits {draft:g} m above bottom panels of {self.panel_size:g} m "
-                f"(draft / panel size {self.lid_clearance:.3g} < {LID_CLEARANCE_GOOD}): expect "
+        where = (f"the lid's panels of {self.panel_size:g} m sit {draft:g} m above the bottom "
+                 f"(draft / lid panel size" if self.mesh_hull else
+                 f"the lid sits {draft:g} m above bottom panels of {self.panel_size:g} m "
+                 f"(draft / panel size")
+        return (f"{where} {self.lid_clearance:.3g} < {LID_CLEARANCE_GOOD}): expect "
                 f"the damping a few % high at the top of the wave band (+6 % at 1.5 rad/s, "
-                f"+30 % at 2 rad/s measured at 0.5); panels of at most "
-                f"{draft / LID_CLEARANCE_GOOD:.3g} m avoid it")
+                f"+30 % at 2 rad/s measured at 0.5); {'lid ' if self.mesh_hull else ''}panels "
+                f"of at most {draft / LID_CLEARANCE_GOOD:.3g} m avoid it")
+
+    def no_lid_warning(self) -> str | None:
+        """The warning of hydro.lid = false with the irregular frequency inside the grid
+        (None otherwise)."""
+        if self.lid or self.lid_setting is not False or not self.irregular_inside:
+            return None
+        return (f"no lid although the {_where(self.omega_irregular, self.omega_top)}: expect "
+                f"irregular-frequency spikes in the damping there")
+
+
+def _where(w_irr: float, omega_top: float) -> str:
+    """Where the first irregular frequency falls (the plans' reasons and warnings)."""
+    inside = w_irr < IRREGULAR_MARGIN * omega_top
+    return (f"first irregular frequency {w_irr:.3g} rad/s (box formula) "
+            f"{'inside' if inside else 'above'} the grid (top {omega_top:.3g} rad/s)")
 
 
 def _box_max_radius(length, breadth, draft, ps, edge) -> float:
@@ -195,17 +226,20 @@ def _box_max_radius(length, breadth, draft, ps, edge) -> float:
     return 0.5 * max(math.hypot(dx, dy), math.hypot(dx, dz), math.hypot(dy, dz))
 
 
-def mesh_plan(case, panel_size: float | None = None, omega_top: float | None = None,
-              lid=None) -> MeshPlan:
+def mesh_plan(case, panel_size: float | None = None,
+              omega_top: float | None = None) -> MeshPlan:
     """The panelling and lid of a case's hull, decided before any mesh is built.
 
     ``panel_size`` as in :func:`hull_mesh`; ``omega_top`` the top of the frequency grid
     (default ``case.omega_max``, for a box capped at the panels' resolved frequency,
-    the rule of :func:`hydroelastic.hydrodynamics.database.resolved_omega`); ``lid``
-    overrides ``case.lid``.  A lid too close to the bottom is reported
-    (``lid_too_close``), not refused here: ``check_for_database`` refuses it.
+    the rule of :func:`hydroelastic.hydrodynamics.database.resolved_omega`).  A lid too
+    close to the bottom is reported (``lid_too_close``), not refused here, and nothing is
+    logged: ``check_for_database`` refuses it and warns (``lid_warning``,
+    ``no_lid_warning``).  For a mesh hull without ``panel_size`` the lid's panel size (and
+    so ``lid_clearance``) is known only once the mesh is read: ``check_for_database`` puts
+    it in the plan.
     """
-    setting = getattr(case, "lid", "auto") if lid is None else lid
+    setting = getattr(case, "lid", "auto")
     w_irr = irregular_frequency(case.length, case.breadth, case.draft, case.g)
     edge = quad = None
     if case.mesh_file is None:
@@ -221,19 +255,15 @@ def mesh_plan(case, panel_size: float | None = None, omega_top: float | None = N
         ps = None if panel_size is None else float(panel_size)
         omega_top = case.omega_max if omega_top is None else omega_top
         clearance = math.inf if ps is None else case.draft / ps  # else checked on the mesh
-    inside = w_irr < IRREGULAR_MARGIN * omega_top
-    where = (f"first irregular frequency {w_irr:.3g} rad/s (box formula) "
-             f"{'inside' if inside else 'above'} the grid (top {omega_top:.3g} rad/s)")
+    where = _where(w_irr, omega_top)
     if setting is True or setting is False:
         use, reason = bool(setting), f"hydro.lid = {str(setting).lower()}; {where}"
-        if not use and inside:
-            LOG.warning("%s: no lid although the %s: expect irregular-frequency spikes in "
-                        "the damping there", case.name, where)
     elif setting == "auto":
-        use, reason = inside, f"hydro.lid = auto: {where}"
+        use, reason = w_irr < IRREGULAR_MARGIN * omega_top, f"hydro.lid = auto: {where}"
     else:
         raise MeshError(f"hydro.lid = {setting!r}; allowed: 'auto', true, false")
-    return MeshPlan(ps, use, edge, quad, w_irr, float(omega_top), clearance, setting, reason)
+    return MeshPlan(ps, use, edge, quad, w_irr, float(omega_top), clearance, setting, reason,
+                    mesh_hull=case.mesh_file is not None)
 
 
 @dataclass

@@ -128,15 +128,18 @@ def still_water_equilibrium(case, basis: str, database, *, tol: float = 1e-9):
     phi_i dx vanishes (within ``tol`` of the weight)."""
     from fmus.hydro.froude_krylov import FroudeKrylovLoads, static_equilibrium
     from ..build import froude_krylov_data, still_water_loads
-    from ..structure import structure_from_case
+    from ..structure import basis_from_case, beam_from_case, structure_from_case
     if basis != "modal":
         raise ValueError(f"still_water_equilibrium: the modal basis (the structure's "
                          f"stiffness on the interface dofs), not {basis!r}")
-    weight, buoyancy = still_water_loads(case, basis)
+    beam = beam_from_case(case)
+    interface = basis_from_case(case, basis, beam)
+    weight, buoyancy = still_water_loads(case, basis, beam=beam, interface=interface)
     if np.max(np.abs(weight + buoyancy)) <= tol * np.max(np.abs(weight)):
         return None
     dofs = [str(d) for d in database["radiating_dof"].values]
-    cfg, d = froude_krylov_data(case, basis, database, dofs)
+    cfg, d = froude_krylov_data(case, basis, database, dofs, beam=beam, interface=interface,
+                                still_water=(weight, buoyancy))
     loads = FroudeKrylovLoads(d["fk_triangles"], d["fk_basis_x"], d["fk_basis"], rho=cfg["rho"],
                               g=cfg["g"], x_ref=cfg["x_ref"],
                               depth=math.inf if cfg["depth"] is None else cfg["depth"],
