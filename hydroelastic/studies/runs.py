@@ -18,7 +18,7 @@ import numpy as np
 
 from ..coupling import coupled_system
 from ..frequency_domain import response
-from ..results import deflection_points, run_dataset, write_run
+from ..results import deflection_points, run_dataset, section_tag, write_run
 from ..schemes import scheme as named_scheme, scheme_name
 from .checks import check_run
 from .prepare import prepare
@@ -332,7 +332,7 @@ def harmonic_table(case, run, n: int = 3, periods: int = 4) -> list[dict]:
     signals = [("heave", ds["structure.q[1]"].values, sc["heave"]),
                ("pitch", ds["structure.q[2]"].values,
                 case.wave_amplitude * case.wave_number(omega))]
-    signals += [(f"M@{x / case.length:.3f}", ds[f"structure.M[{j + 1}]"].values, sc["M"])
+    signals += [(f"M@{section_tag(x, case.length)}", ds[f"structure.M[{j + 1}]"].values, sc["M"])
                 for j, x in enumerate(case.x_sections)]
     rows = []
     for name, y, scale in signals:
