@@ -2,8 +2,7 @@
 
 Python FMUs (pythonfmu) import their script and the packages they vendor from
 the folder the host unpacked them into.  Hosts that delete that folder with
-the instance (fmpy.simulate_fmu, fmpy's SSP runner, libcosim, the master)
-leave the modules in ``sys.modules`` pointing at a folder that is gone, and
+the instance (fmpy.simulate_fmu, fmpy's SSP runner, libcosim) leave the modules in ``sys.modules`` pointing at a folder that is gone, and
 the next FMU of the same code that needs a submodule not imported yet fails
 (``ModuleNotFoundError`` at instantiate; measured with FMUs that share a
 vendored package).  Two remedies, used by :mod:`orchestrator.cosim` and
@@ -13,14 +12,26 @@ vendored package).  Two remedies, used by :mod:`orchestrator.cosim` and
   process (for hosts that take an unpacked folder);
 * :func:`forget_fmu_modules`: after a run, drop the FMU modules it imported
   from folders that are not kept.
+
+The one registry of unpacked folders (:func:`unpacked`, :func:`release_unpacked`) is
+also the master's (:mod:`orchestrator.units`): an FMU is unpacked once per process and
+version of its file, whoever hosts it.
 """
 from __future__ import annotations
 
 import atexit
+import logging
+import os
 import re
 import shutil
 import sys
+import threading
 from pathlib import Path
+
+import fmpy
+
+# the messages of a run go to the master's logger, whichever module sends them
+LOG = logging.getLogger("orchestrator.master")
 
 #: Names of the modules an FMU imports from its unpacked folder: a name with a
 #: 10-hex-digit content hash (the FMU script ``<name>_<hash>``, a vendored
@@ -28,25 +39,16 @@ from pathlib import Path
 #: module names (so that different builds never share a module) have them.
 FMU_MODULE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*_[0-9a-f]{10}(\..*)?$")
 
-_EXTRACTED = {}
-
-
 def extracted(fmu) -> str:
-    """The FMU unpacked into a folder that lives as long as the process.
+    """The FMU unpacked into a folder that lives as long as the process (the folder the
+    master's runs use too: :func:`unpacked`, never released here).
 
     Work-around for the hazard above: FMUs of one code version share a
     vendored package; the first FMU loaded in a process imports it from *its*
     unpacked folder, and a host that deletes that folder and then loads
     another FMU needing a not yet imported submodule fails at instantiate.
     """
-    from fmpy import extract
-    key = str(Path(fmu).resolve())
-    if key not in _EXTRACTED:
-        if not _EXTRACTED:
-            atexit.register(lambda: [shutil.rmtree(d, ignore_errors=True)
-                                     for d in _EXTRACTED.values()])
-        _EXTRACTED[key] = extract(key)
-    return _EXTRACTED[key]
+    return unpacked(Path(fmu))
 
 
 def forget_fmu_modules(before) -> None:
@@ -54,11 +56,82 @@ def forget_fmu_modules(before) -> None:
 
     ``before``: the names in ``sys.modules`` before the run.  Only modules
     that were not there before, whose names match :data:`FMU_MODULE` and that
-    do not live in a folder kept by :func:`extracted` are dropped; no instance
-    of them is alive any more.
+    do not live in a folder this process keeps (:func:`unpacked`) are dropped; no
+    instance of them is alive any more.
     """
-    kept = tuple(str(Path(d)) for d in _EXTRACTED.values())
+    with _UNPACKED_LOCK:
+        kept = tuple(str(Path(entry[0])) for entry in _UNPACKED.values())
     for name in [m for m in sys.modules if m not in before and FMU_MODULE.match(m)]:
         f = getattr(sys.modules[name], "__file__", None) or ""
         if not (kept and f.startswith(kept)):
             del sys.modules[name]
+
+
+# --------------------------------------------------------------------------
+# unpacked FMUs, reused within a process
+# --------------------------------------------------------------------------
+_UNPACKED: dict = {}      # (path, size, mtime) -> [folder, instances using it, owner pid]
+_UNPACKED_LOCK = threading.Lock()
+
+
+def unpacked(path: Path) -> str:
+    """The unpacked folder of the FMU at ``path``, extracted once per process and
+    version of the file (size, mtime) and shared by the instances that use it; see
+    :func:`release_unpacked`.  A sweep's worker unpacks each FMU once for all its
+    points (a forked worker uses its parent's folders).  A process removes the folders
+    it unpacked when it exits (also a multiprocessing worker)."""
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    with _UNPACKED_LOCK:
+        entry = _UNPACKED.get(key)
+        if entry is not None and not Path(entry[0]).is_dir():
+            entry = None
+        if entry is None:
+            for old in [k for k in _UNPACKED if k[0] == key[0] and k != key]:
+                _drop(old)           # an older version of the same file
+            entry = _UNPACKED[key] = [fmpy.extract(str(path)), 0, os.getpid()]
+            _finalize_here()
+        entry[1] += 1
+        return entry[0]
+
+
+def release_unpacked(folder: str) -> None:
+    """One instance less uses ``folder`` (it stays for the next run of the process)."""
+    with _UNPACKED_LOCK:
+        for entry in _UNPACKED.values():
+            if entry[0] == folder:
+                entry[1] = max(0, entry[1] - 1)
+
+
+def _drop(key):
+    folder, users, owner = _UNPACKED[key]
+    if users == 0:
+        if owner == os.getpid():
+            shutil.rmtree(folder, ignore_errors=True)
+        del _UNPACKED[key]
+
+
+def _remove_unpacked():
+    """Remove the folders this process unpacked (not those a forked parent owns)."""
+    for key, (folder, _, owner) in list(_UNPACKED.items()):
+        if owner == os.getpid():
+            shutil.rmtree(folder, ignore_errors=True)
+            del _UNPACKED[key]
+
+
+atexit.register(_remove_unpacked)
+_FINALIZED_IN = set()          # pids with the multiprocessing finalizer registered
+
+
+def _finalize_here():
+    """Register the removal as a multiprocessing finalizer in this process: a pool worker
+    leaves by os._exit after its finalizers, without atexit (and a forked child starts
+    with the registry cleared)."""
+    if os.getpid() in _FINALIZED_IN:
+        return
+    _FINALIZED_IN.add(os.getpid())
+    try:
+        from multiprocessing import util
+        util.Finalize(None, _remove_unpacked, exitpriority=0)
+    except Exception as exc:        # pragma: no cover - no multiprocessing
+        LOG.debug("no multiprocessing finalizer for the unpacked FMUs: %s", exc)

@@ -19,14 +19,11 @@ per-process reuse of an FMU's unpacked folder (:func:`unpacked`).
 """
 from __future__ import annotations
 
-import atexit
 import collections
 import ctypes
 import difflib
 import logging
 import os
-import shutil
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +36,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
 
 from fmpy.fmi1 import FMICallException
 
+from .hosting import release_unpacked, unpacked
 from .system import SystemDescriptionError
 
 # the messages of a run go to the master's logger, whichever module sends them
@@ -75,76 +73,6 @@ def check_status(status: int, function: str) -> None:
     """Raise ``FMICallException`` for a status worse than fmi2Warning, as fmpy does."""
     if status > 1:
         raise FMICallException(function=function, status=status)
-
-
-# --------------------------------------------------------------------------
-# unpacked FMUs, reused within a process
-# --------------------------------------------------------------------------
-_UNPACKED: dict = {}      # (path, size, mtime) -> [folder, instances using it, owner pid]
-_UNPACKED_LOCK = threading.Lock()
-
-
-def unpacked(path: Path) -> str:
-    """The unpacked folder of the FMU at ``path``, extracted once per process and
-    version of the file (size, mtime) and shared by the instances that use it; see
-    :func:`release_unpacked`.  A sweep's worker unpacks each FMU once for all its
-    points (a forked worker uses its parent's folders).  A process removes the folders
-    it unpacked when it exits (also a multiprocessing worker)."""
-    st = path.stat()
-    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
-    with _UNPACKED_LOCK:
-        entry = _UNPACKED.get(key)
-        if entry is not None and not Path(entry[0]).is_dir():
-            entry = None
-        if entry is None:
-            for old in [k for k in _UNPACKED if k[0] == key[0] and k != key]:
-                _drop(old)           # an older version of the same file
-            entry = _UNPACKED[key] = [fmpy.extract(str(path)), 0, os.getpid()]
-            _finalize_here()
-        entry[1] += 1
-        return entry[0]
-
-
-def release_unpacked(folder: str) -> None:
-    """One instance less uses ``folder`` (it stays for the next run of the process)."""
-    with _UNPACKED_LOCK:
-        for entry in _UNPACKED.values():
-            if entry[0] == folder:
-                entry[1] = max(0, entry[1] - 1)
-
-
-def _drop(key):
-    folder, users, owner = _UNPACKED[key]
-    if users == 0:
-        if owner == os.getpid():
-            shutil.rmtree(folder, ignore_errors=True)
-        del _UNPACKED[key]
-
-
-def _remove_unpacked():
-    """Remove the folders this process unpacked (not those a forked parent owns)."""
-    for key, (folder, _, owner) in list(_UNPACKED.items()):
-        if owner == os.getpid():
-            shutil.rmtree(folder, ignore_errors=True)
-            del _UNPACKED[key]
-
-
-atexit.register(_remove_unpacked)
-_FINALIZED_IN = set()          # pids with the multiprocessing finalizer registered
-
-
-def _finalize_here():
-    """Register the removal as a multiprocessing finalizer in this process: a pool worker
-    leaves by os._exit after its finalizers, without atexit (and a forked child starts
-    with the registry cleared)."""
-    if os.getpid() in _FINALIZED_IN:
-        return
-    _FINALIZED_IN.add(os.getpid())
-    try:
-        from multiprocessing import util
-        util.Finalize(None, _remove_unpacked, exitpriority=0)
-    except Exception as exc:        # pragma: no cover - no multiprocessing
-        LOG.debug("no multiprocessing finalizer for the unpacked FMUs: %s", exc)
 
 
 def load_unit(comp, kind: str) -> "_Unit":
