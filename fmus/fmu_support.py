@@ -42,7 +42,10 @@ refused (fmi2Discard, naming it), so that a master that does not read the log
 still stops; the ``doStep`` after that proceeds.
 
 Configuration baked at build time is read from ``<resources>/config.json``
-and ``<resources>/data.npz``.
+and ``<resources>/data.npz``; its optional ``start_values`` ({variable: value})
+replace the table's start values (an exported system's FMU copies carry their
+run's parameters so, with the same values in the modelDescription:
+:func:`hydroelastic.export.bake_parameters`).
 """
 from __future__ import annotations
 
@@ -157,6 +160,8 @@ class HydroelasticSlave(ArrayExchange, Fmi2Slave):
             start = row.start
             if isinstance(start, str):
                 start = self.config[start[len(CONFIG):]]
+            # an exported system bakes its run's parameters in (hydroelastic.export)
+            start = self.config.get("start_values", {}).get(row.name, start)
             variability = getattr(Fmi2Variability, row.variability)
             causality = getattr(Fmi2Causality, row.causality)
             limits = row.limits(ctx)

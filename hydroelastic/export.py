@@ -42,7 +42,12 @@ from __future__ import annotations
 
 import copy
 import json
+import logging
 import math
+import re
+import shutil
+import tempfile
+import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
@@ -57,9 +62,12 @@ from orchestrator.export import (OSP_FILE, STEP_QUANTUM, Exported,  # noqa: F401
                                  write_osp, write_ssp)
 from orchestrator.osp import (PortPlan, mechanical_ports, model_description_problems,  # noqa: F401
                               osp_problems)
+from orchestrator.ssd import fmt_real
 from orchestrator.system import Scheme, System
 from orchestrator.variables import (expand_signals, fmu_table, variable_problems,  # noqa: F401
                                     variable_rows)
+
+LOG = logging.getLogger(__name__)
 
 #: scheme of every exported system: what a foreign fixed-step master does
 EXPORT_SCHEME = dict(kind="jacobi", order=["hydro", "structure"], extrapolation="hold")
@@ -67,6 +75,12 @@ EXPORT_SCHEME = dict(kind="jacobi", order=["hydro", "structure"], extrapolation=
 EXPORT_STRUCTURE_PARAMETERS = {"force_interpolation": 0}
 #: signals compared between masters
 COMPARED_SIGNALS = ("structure.M[*]", "hydro.F[*]")
+#: default step of an exported system: T / EXPORT_STEPS_PER_PERIOD.  A plain Jacobi/hold
+#: master needs dt <= T/100 (docs/fmus-in-other-simulators.md, "Coupling advice": at T/50
+#: the VSF at lambda/L = 2 is 9.4 % low; at T/100 every VBM and VSF within 1.1 %)
+EXPORT_STEPS_PER_PERIOD = 100
+#: the radiation models of the Hydro FMU (parameter radiation_model)
+RADIATION_MODELS = {"convolution": 0, "state_space": 1}
 #: how an OSP-IS export connects the interface: by port (OSP model descriptions) or scalar
 OSP_CONNECTIONS = ("ports", "variables")
 #: the models of the FMI Cross-Check artefacts of a case
@@ -78,7 +92,8 @@ CROSS_CHECK_MODELS = ("StructureModal", "StructureFEM", "Hydro")
 # --------------------------------------------------------------------------
 def exported_system(case, structure: str, lambda_over_L: float = 1.0, *, dt=None,
                     t_end=None, n_steps=None, build_dir=None, prepared=None,
-                    hydro_parameters=None) -> tuple[System, dict]:
+                    hydro_parameters=None, amplitude=None,
+                    steepness=None) -> tuple[System, dict]:
     """The System that is exported (and that the comparisons run).
 
     It is :func:`hydroelastic.studies.runs.wave_system` with the Jacobi/hold scheme,
@@ -92,13 +107,18 @@ def exported_system(case, structure: str, lambda_over_L: float = 1.0, *, dt=None
     structure : {"modal", "fem"}
     lambda_over_L : float
     dt : float, optional
-        Step (s); default T / ``STEPS_PER_PERIOD``.
+        Step (s); default T / :data:`EXPORT_STEPS_PER_PERIOD` (100: what a plain
+        Jacobi/hold master needs for the accuracy the docs state).
     t_end : float, optional
         Run length (s), rounded to whole steps; default ``PERIODS`` wave periods.
     n_steps : int, optional
         Number of steps (overrides ``t_end``).
     build_dir : path, optional
         Where the FMUs are built (default: :func:`hydroelastic.studies.prepare.fmu_cache`).
+    hydro_parameters : dict, optional
+        Hydro FMU parameters (e.g. ``{"radiation_model": 1}``) over the wave's.
+    amplitude, steepness : float, optional
+        The wave amplitude (m) or steepness H / lambda (default: the case's).
 
     Returns
     -------
@@ -107,21 +127,22 @@ def exported_system(case, structure: str, lambda_over_L: float = 1.0, *, dt=None
     """
     from hydroelastic.case import resolve
     from hydroelastic.studies.prepare import prepare
-    from hydroelastic.studies.runs import STEPS_PER_PERIOD, wave_system
+    from hydroelastic.studies.runs import wave_system
     if structure not in ("modal", "fem"):
         raise ValueError(f"structure = {structure!r}; allowed 'modal' or 'fem'")
     case = resolve(case)
     p = prepared or prepare(case, structure, build_dir=build_dir)
     omega = case.wave_frequency(lambda_over_L)
     T = 2 * math.pi / omega
-    h = libcosim_step(T / STEPS_PER_PERIOD if dt is None else float(dt))
+    h = libcosim_step(T / EXPORT_STEPS_PER_PERIOD if dt is None else float(dt))
     if n_steps is None and t_end is not None:
         if not t_end > 0:
             raise ValueError(f"t_end = {t_end!r} s must be > 0")
         n_steps = max(1, round(float(t_end) / h))
     system, p, _ = wave_system(case, structure, lambda_over_L, dt=h, n_steps=n_steps,
                                scheme=Scheme(**copy.deepcopy(EXPORT_SCHEME)), prepared=p,
-                               hydro_parameters=hydro_parameters,
+                               hydro_parameters=hydro_parameters, amplitude=amplitude,
+                               steepness=steepness,
                                structure_parameters=dict(EXPORT_STRUCTURE_PARAMETERS))
     for sig in COMPARED_SIGNALS:
         if sig not in system.record:
@@ -157,35 +178,156 @@ def interface_ports(system: System) -> PortPlan:
 
 def export_system(case, structure: str, fmt: str, out, *, lambda_over_L: float = 1.0,
                   dt=None, t_end=None, n_steps=None, build_dir=None,
-                  osp_connections: str = "ports") -> dict:
+                  osp_connections: str = "ports", amplitude=None, steepness=None,
+                  radiation_model: str | None = None) -> dict:
     """Export the system of a case: ``fmt`` in {"ssp", "osp", "both"}.
+
+    The FMUs written carry the run's parameters (wave, amplitude, ramp, radiation
+    model, the structure's ``force_interpolation``) as their own start values
+    (:func:`bake_parameters`), so that a host that applies no parameter binding
+    (``fmpy.ssp.simulate_ssp(ssp, stop_time, step_size)``) runs the exported run;
+    the SSD's ParameterBindings and the OSP-IS InitialValues hold the same values.
 
     ``osp_connections``: "ports" (an ``<modelName>_OspModelDescription.xml``
     per FMU and a ``VariableGroupConnection`` per interface dof, see
     :func:`interface_ports`) or "variables" (scalar ``VariableConnection`` s
-    only, no OSP model descriptions).
+    only, no OSP model descriptions).  ``amplitude`` (m) or ``steepness`` (H /
+    lambda): the wave (default the case's); ``radiation_model``: "convolution"
+    or "state_space" (default the FMU's, convolution).
 
     Returns ``{"system": System, "ssp": Path, "osp": Path}`` (the formats
-    written) and, for "ports", ``"osp_model_descriptions"`` (paths).
+    written; the system runs the FMUs it was built from, with the parameters set
+    by the master) and, for "ports", ``"osp_model_descriptions"`` (paths).
     """
     if fmt not in ("ssp", "osp", "both"):
         raise ValueError(f"format = {fmt!r}; allowed 'ssp', 'osp', 'both'")
     if osp_connections not in OSP_CONNECTIONS:
         raise ValueError(f"osp_connections = {osp_connections!r}; allowed "
                          + ", ".join(repr(k) for k in OSP_CONNECTIONS))
+    hp = None
+    if radiation_model is not None:
+        if radiation_model not in RADIATION_MODELS:
+            raise ValueError(f"radiation_model = {radiation_model!r}; allowed "
+                             + ", ".join(repr(k) for k in RADIATION_MODELS))
+        hp = {"radiation_model": RADIATION_MODELS[radiation_model]}
     system, _ = exported_system(case, structure, lambda_over_L, dt=dt, t_end=t_end,
-                                n_steps=n_steps, build_dir=build_dir)
+                                n_steps=n_steps, build_dir=build_dir, hydro_parameters=hp,
+                                amplitude=amplitude, steepness=steepness)
     out = Path(out)
     written = {"system": system}
-    if fmt in ("ssp", "both"):
-        written["ssp"] = write_ssp(system, out)
-    if fmt in ("osp", "both"):
-        ports = interface_ports(system) if osp_connections == "ports" else None
-        written["osp"] = write_osp(system, out / f"{system.name}_osp", ports)
-        if ports is not None:
-            written["osp_model_descriptions"] = sorted(
-                written["osp"].parent.glob("*_OspModelDescription.xml"))
+    with tempfile.TemporaryDirectory(prefix="hydroelastic_bake_") as tmp:
+        baked = bake_parameters(system, Path(tmp))
+        if fmt in ("ssp", "both"):
+            written["ssp"] = write_ssp(baked, out)
+        if fmt in ("osp", "both"):
+            ports = interface_ports(baked) if osp_connections == "ports" else None
+            written["osp"] = write_osp(baked, out / f"{system.name}_osp", ports)
+            if ports is not None:
+                written["osp_model_descriptions"] = sorted(
+                    written["osp"].parent.glob("*_OspModelDescription.xml"))
     return written
+
+
+# --------------------------------------------------------------------------
+# the run's parameters as the FMUs' own start values
+# --------------------------------------------------------------------------
+_ELEMENT = re.compile(r"^(?P<name>[^\[\]]+)\[(?P<index>[1-9][0-9]*)\]$")
+
+
+def _start_text(kind: str, value, where: str) -> tuple[str, object]:
+    """(the modelDescription's start attribute, the config.json value) of ``value``."""
+    if kind == "Real":
+        v = float(value)
+        if not math.isfinite(v):
+            raise ValueError(f"{where} = {value!r}: allowed a finite number")
+        return fmt_real(v), v
+    if kind == "Integer":
+        if isinstance(value, bool) or int(value) != value:
+            raise ValueError(f"{where} = {value!r}: allowed an integer")
+        return str(int(value)), int(value)
+    if kind == "Boolean":
+        if not isinstance(value, (bool, int)) or value not in (0, 1):
+            raise ValueError(f"{where} = {value!r}: allowed true or false")
+        return ("true" if value else "false"), bool(value)
+    raise ValueError(f"{where}: a {kind} parameter cannot be baked (allowed Real, Integer, "
+                     f"Boolean)")
+
+
+def _bake_fmu(src: Path, target: Path, parameters: dict, where: str) -> None:
+    """Copy ``src`` to ``target`` with ``parameters`` as its start values
+    (modelDescription.xml and ``resources/config.json`` ``start_values``)."""
+    with zipfile.ZipFile(src) as zf:
+        infos = zf.infolist()
+        files = {i.filename: zf.read(i.filename) for i in infos}
+    if "resources/config.json" not in files:
+        raise ValueError(f"{where}: {src.name} has no resources/config.json: not an FMU of "
+                         f"this toolkit; its parameters cannot be baked in")
+    if not any(n.endswith("fmu_support.py") and b"start_values" in b
+               for n, b in files.items()):
+        raise ValueError(f"{where}: {src.name} was built by an older version that ignores "
+                         f"start_values; rebuild it (hydroelastic build)")
+    root = ET.fromstring(files["modelDescription.xml"])
+    svs = {sv.get("name"): sv for sv in root.iter("ScalarVariable")}
+    cfg = json.loads(files["resources/config.json"])
+    starts = dict(cfg.get("start_values", {}))
+    arrays = {}
+    for key, value in parameters.items():
+        sv = svs.get(key)
+        if sv is None or sv.get("causality") != "parameter":
+            raise ValueError(f"{where}: {key!r} is not a parameter of {src.name}")
+        typed = next(iter(sv))
+        text, v = _start_text(typed.tag, value, f"{where} parameter {key}")
+        typed.set("start", text)
+        m = _ELEMENT.match(key)
+        if m:
+            arrays.setdefault(m["name"], typed.tag)
+        else:
+            starts[key] = v
+    for name, kind in arrays.items():          # an array's every element, in order
+        n = 1
+        values = []
+        while f"{name}[{n}]" in svs:
+            typed = next(iter(svs[f"{name}[{n}]"]))
+            if typed.get("start") is None:
+                raise ValueError(f"{where}: {name}[{n}] of {src.name} has no start value")
+            values.append(_start_text(kind, {"Real": float, "Integer": int}.get(
+                kind, lambda t: t == "true")(typed.get("start")), f"{where} {name}")[1])
+            n += 1
+        starts[name] = values
+    cfg["start_values"] = starts
+    files["resources/config.json"] = json.dumps(cfg, indent=1).encode()
+    files["modelDescription.xml"] = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    with zipfile.ZipFile(target, "w") as zo:
+        for info in infos:
+            zo.writestr(info, files[info.filename], compress_type=info.compress_type)
+
+
+def bake_parameters(system: System, dest) -> System:
+    """A copy of ``system`` whose FMUs, copied into ``dest``, carry each component's
+    parameters as their own start values.
+
+    Each parameter's ``start`` in the copy's modelDescription.xml is set to the
+    component's value and the same value goes into ``resources/config.json``
+    ``start_values``, which the FMU reads when it is instantiated
+    (:mod:`fmus.fmu_support`): a host that sets no parameter runs the system as the
+    orchestrator runs it with its parameters.  A component sharing its FMU file
+    with another gets a copy of its own (``<stem>_<component>.fmu``).  The
+    parameters stay in the copy's components (SSD bindings, OSP-IS InitialValues).
+    """
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    sys2 = copy.deepcopy(system)
+    sources = [Path(c.fmu_path).resolve() for c in sys2.components]
+    for comp, src in zip(sys2.components, sources):
+        shared = sources.count(src) > 1
+        target = dest / (f"{src.stem}_{comp.name}{src.suffix}" if shared else src.name)
+        if comp.parameters:
+            _bake_fmu(src, target, comp.parameters, f"component {comp.name}")
+        else:
+            shutil.copy2(src, target)
+        comp.fmu_path = target
+        LOG.info("%s: %s with start values %s", comp.name, target.name, comp.parameters)
+    return sys2
 
 
 # --------------------------------------------------------------------------

@@ -81,9 +81,9 @@ def test_export_system_and_cosim_commands(build_dir, tmp_path, capsys):
                  str(tmp_path / "cosim.csv")]) == 0
     assert main(["cosim", "--system", str(osp.parent), "--steps", "5"]) == 0
     text = capsys.readouterr().out
-    assert "37 steps of 0.271484375 s" in text
-    assert "libcosim vs orchestrator Jacobi/hold: 37 steps, max relative difference " \
+    assert "74 steps of 0.134765625 s" in text          # the default T/100
+    assert "libcosim vs orchestrator Jacobi/hold: 74 steps, max relative difference " \
            "0.000e+00" in text
-    assert "fmpy SSP runner vs orchestrator Jacobi/hold: 37 steps, max relative " \
+    assert "fmpy SSP runner vs orchestrator Jacobi/hold: 74 steps, max relative " \
            "difference 0.000e+00" in text
     assert (tmp_path / "cosim.csv").read_text().startswith('"time","structure.M[1]"')

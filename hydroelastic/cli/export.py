@@ -20,9 +20,9 @@ from orchestrator.export import OSP_FILE, Exported
 from orchestrator.files import write_text
 from orchestrator.variables import fmu_table, variable_problems
 
-from ..export import (COMPARED_SIGNALS, OSP_CONNECTIONS, cross_check, default_fmus,
-                      export_system)
-from .common import add_case, positive_float, positive_int
+from ..export import (COMPARED_SIGNALS, OSP_CONNECTIONS, RADIATION_MODELS, cross_check,
+                      default_fmus, export_system)
+from .common import add_case, out_file, out_folder, positive_float, positive_int
 
 
 def _print_comparison(label, c):
@@ -33,12 +33,14 @@ def _print_comparison(label, c):
 
 def cmd_export_system(args) -> int:
     """Write the SSP package and/or the OSP-IS folder of a case's coupled system."""
-    w = export_system(args.case, args.structure, args.format, args.out,
+    w = export_system(args.case, args.structure, args.format, out_folder(args.out),
                       lambda_over_L=args.lambda_over_L, dt=args.dt, t_end=args.t_end,
-                      build_dir=args.build_dir, osp_connections=args.osp_connections)
+                      build_dir=args.build_dir, osp_connections=args.osp_connections,
+                      amplitude=args.amplitude, radiation_model=args.radiation_model)
     s = w["system"]
+    hp = ", ".join(f"{k} = {v:.10g}" for k, v in s.component("hydro").parameters.items())
     print(f"{s.name}: {s.n_steps} steps of {s.step_size!r} s, Jacobi/hold, structure "
-          f"force_interpolation = 0")
+          f"force_interpolation = 0; hydro {hp} (the FMUs' own start values)")
     for k in ("ssp", "osp"):
         if k in w:
             print(f"wrote {w[k]}")
@@ -80,8 +82,7 @@ def cmd_cosim(args) -> int:
         loader = "osp" if (p / OSP_FILE).is_file() or p.name == OSP_FILE else "ssp"
     print(f"libcosim ({loader} loader): {n} steps to t = {r['time'][-1]:.6g} s")
     if args.out:
-        out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
+        out = out_file(args.out, ".csv")
         names = [k for k in r if k != "time"]
         write_xc_csv(out, r["time"], names, [r[k] for k in names])
         print(f"wrote {out}")
@@ -101,7 +102,8 @@ def cmd_cosim(args) -> int:
 
 def cmd_cross_check(args) -> int:
     """FMI Cross-Check artefacts of a case's FMUs, re-simulated with fmpy as a check."""
-    written = cross_check(args.out, args.case, n_steps=args.steps, build_dir=args.build_dir)
+    written = cross_check(out_folder(args.out), args.case, n_steps=args.steps,
+                          build_dir=args.build_dir)
     code = 0
     for model, d in written.items():
         c = check_cross_check(d)
@@ -118,7 +120,7 @@ def cmd_fmu_table(args) -> int:
     """Variables/units tables of a case's FMUs (markdown), from their modelDescriptions."""
     text = fmu_table(default_fmus(args.case, args.build_dir))
     if args.out:
-        write_text(args.out, text)
+        write_text(out_file(args.out, ".md"), text)
         print(f"wrote {args.out}")
     else:
         print(text)
@@ -135,7 +137,12 @@ def register(subparsers) -> None:
     s.add_argument("--out", default="results/export")
     s.add_argument("--lambda-over-L", type=positive_float, default=1.0)
     s.add_argument("--dt", type=positive_float, default=None,
-                   help="step (s), default T/50; rounded to a multiple of 2**-9 s")
+                   help="step (s), default T/100 (what a Jacobi/hold master needs); rounded "
+                        "to a multiple of 2**-9 s")
+    s.add_argument("--amplitude", type=positive_float, default=None,
+                   help="wave amplitude (m), default the case's")
+    s.add_argument("--radiation-model", choices=list(RADIATION_MODELS), default=None,
+                   help="Hydro FMU radiation memory (default convolution)")
     s.add_argument("--t-end", type=positive_float, default=None, help="run length (s), default 40 T")
     s.add_argument("--build-dir", default=None, help="FMU build folder (default: the user cache folder)")
     s.add_argument("--osp-connections", choices=list(OSP_CONNECTIONS), default="ports",
