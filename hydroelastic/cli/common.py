@@ -23,7 +23,7 @@ def add_structure(p, both: bool = True, default: str | None = None) -> None:
                    default=default or ("both" if both else STRUCTURES[0]))
 
 
-def lambdas(text) -> list:
+def lambdas(text, option: str = "--lambda-over-L") -> list:
     """``first:last:count`` (inclusive) or a comma list ``a,b,c`` of wave lengths / L > 0."""
     parts = text.split(":")
     try:
@@ -35,13 +35,35 @@ def lambdas(text) -> list:
         else:
             values = [float(v) for v in text.split(",")]
     except ValueError:
-        raise ValueError(f"--lambda-over-L {text!r}: give first:last:count (count an integer "
+        raise ValueError(f"{option} {text!r}: give first:last:count (count an integer "
                          f">= 1) or a comma list a,b,c of numbers") from None
     bad = [v for v in values if not (v > 0 and np.isfinite(v))]
     if bad:
-        raise ValueError(f"--lambda-over-L {text!r}: lambda/L = {bad[0]} must be a finite "
+        raise ValueError(f"{option} {text!r}: lambda/L = {bad[0]} must be a finite "
                          f"number > 0")
     return values
+
+
+def case_lambdas(text, case, option: str = "--lambda-over-L") -> tuple[list, str]:
+    """The waves (lambda / L) of ``option``, default (None) the case's
+    ``waves.lambda_over_L`` sweep; and the name of where they come from (for messages)."""
+    if text is None:
+        first, last, n = case.lambda_over_L
+        return ([float(v) for v in np.linspace(first, last, n)],
+                f"waves.lambda_over_L = [{first:g}, {last:g}, {n}] (case {case.name})")
+    return [float(v) for v in lambdas(text, option)], f"{option} {text}"
+
+
+def check_wave_options(args, case, kinds, lols, where: str) -> None:
+    """Before any solve: the waves inside the database range of every structure's basis
+    (named by lambda/L and by ``where`` they come from) and the amplitude or steepness of
+    ``args`` below the breaking limit at every wave."""
+    from ..studies.database_range import check_waves
+    from ..studies.runs import wave_amplitude
+    for lol in lols:
+        wave_amplitude(case, lol, amplitude=getattr(args, "amplitude", None),
+                       steepness=getattr(args, "steepness", None))
+    check_waves(case, kinds, lols, where, coarse=getattr(args, "coarse", False))
 
 
 def floats(text, name="list") -> tuple:

@@ -11,8 +11,9 @@ import numpy as np
 
 from ..schemes import DEFAULT_SCHEME, RUN_SCHEMES
 from .common import (Bar, add_case, add_coarse, add_deflection_x, add_radiation,
-                     add_structure, add_wave_options, deflection_x, ints, lambdas, out_file,
-                     out_folder, positive_float, positive_int, write_csv)
+                     add_structure, add_wave_options, case_lambdas, check_wave_options,
+                     deflection_x, ints, out_file, out_folder, positive_float, positive_int,
+                     write_csv)
 
 EXTRAPOLATIONS = ["hold", "linear", "quadratic"]
 
@@ -67,6 +68,8 @@ def cmd_run(args) -> int:
                steepness=getattr(args, "steepness", None))
     case = replace(base, wave_amplitude=wave_amplitude(base, args.lambda_over_L, **amp))
     points = deflection_x(args, base)
+    check_wave_options(args, base, structures(args.structure), [args.lambda_over_L],
+                       f"--lambda-over-L {args.lambda_over_L:g}")      # before any solve
     hydro_parameters = {"radiation_model": RADIATION[args.radiation]}
     out = out_folder(args.out)
     runs = []
@@ -154,8 +157,9 @@ def cmd_reference(args) -> int:
     from ..studies.sweeps import rao_table, rao_units
     from ..results import deflection_points, section_tag
     case = resolve(args.case)
-    lols = lambdas(args.lambda_over_L)
+    lols, where = case_lambdas(args.lambda_over_L, case)
     xw = deflection_points(case, deflection_x(args, case))
+    check_wave_options(args, case, structures(args.structure), lols, where)
     omegas = [case.wave_frequency(x) for x in lols]
     raw = []
     for kind in structures(args.structure):
@@ -207,9 +211,11 @@ def cmd_demo(args) -> int:
     from .sweeps import cmd_rao
     case = resolve(args.case)
     out = Path(args.out)
+    lols, where = case_lambdas(args.lambdas, case, "--lambdas")
+    check_wave_options(args, case, ("modal", "fem"), [1.0] + lols, where)  # before any solve
     t0 = time.perf_counter()
     print(f"== {case.name}: {case.description}")
-    cmd_modes(argparse.Namespace(case=case.name, n_modes=6, elements=None,
+    cmd_modes(argparse.Namespace(case=args.case, n_modes=6, elements=None,
                                  out=str(out / "modes.csv")))
     print()
     from .. import plots
@@ -222,11 +228,11 @@ def cmd_demo(args) -> int:
     figs = plots.case_figures(case, out, coarse=coarse)
     print(f"figures 1-4 and hydrodynamic diagnostics: {', '.join(f.name for f in figs)}")
     print()
-    cmd_run(argparse.Namespace(case=case.name, structure="both", lambda_over_L=1.0, dt=None,
+    cmd_run(argparse.Namespace(case=args.case, structure="both", lambda_over_L=1.0, dt=None,
                                t_end=None, out=str(out), scheme=DEFAULT_SCHEME,
                                extrapolation="linear", coarse=False, radiation="convolution"))
     print()
-    cmd_rao(argparse.Namespace(case=case.name, structure="both", lambda_over_L=args.lambdas,
+    cmd_rao(argparse.Namespace(case=args.case, structure="both", lambda_over_L=args.lambdas,
                                dt=None, out=str(out), processes=args.processes,
                                scheduler=None, radiation="convolution", resume=False))
     print(f"\ndemo done in {time.perf_counter() - t0:.0f} s; figures 1-10 in {out}/")
@@ -237,7 +243,8 @@ def register(sub) -> None:
     s = sub.add_parser("demo", help="the main job: figures 1-10 of the paper for a case")
     add_case(s)
     s.add_argument("--out", default="results/demo")
-    s.add_argument("--lambdas", default="0.3:3.0:28", help="RAO points first:last:count")
+    s.add_argument("--lambdas", default=None,
+                   help="RAO points first:last:count; default the case's waves.lambda_over_L")
     s.add_argument("--processes", type=positive_int, default=2)
     s.set_defaults(func=cmd_demo)
 
@@ -275,7 +282,8 @@ def register(sub) -> None:
     s = sub.add_parser("reference", help="frequency-domain RAOs alone")
     add_case(s)
     add_structure(s)
-    s.add_argument("--lambda-over-L", default="0.3:3.0:28")
+    s.add_argument("--lambda-over-L", default=None,
+                   help="first:last:count or a,b,c; default the case's waves.lambda_over_L")
     add_coarse(s)
     add_deflection_x(s)
     s.add_argument("--out", default="results/reference")

@@ -5,8 +5,9 @@ import time
 from pathlib import Path
 
 from .common import (Bar, add_case, add_coarse, add_deflection_x, add_froude_krylov,
-                     add_radiation, add_structure, add_wave_options, deflection_x, lambdas,
-                     out_folder, positive_float, positive_int, write_csv)
+                     add_radiation, add_structure, add_wave_options, case_lambdas,
+                     check_wave_options, deflection_x, out_folder, positive_float,
+                     positive_int, write_csv)
 from .loads import add_design_options
 
 
@@ -21,8 +22,9 @@ def cmd_rao(args) -> int:
     from ..studies.sweeps import at_case_amplitude, rao_sweep, rao_table, rao_units
     case = with_froude_krylov(resolve(args.case), getattr(args, "froude_krylov", None))
     kinds = structures(args.structure)
-    lols = lambdas(args.lambda_over_L)
+    lols, where = case_lambdas(args.lambda_over_L, case)
     points = deflection_x(args, case)
+    check_wave_options(args, case, kinds, lols, where)    # before any solve
     out = out_folder(args.out)
     journal = Journal(out / "rao.jsonl", resume=getattr(args, "resume", False))
     t0 = time.perf_counter()
@@ -118,7 +120,8 @@ def register(sub) -> None:
     s = sub.add_parser("rao", help="RAO sweep (co-simulation + frequency domain)")
     add_case(s)
     add_structure(s)
-    s.add_argument("--lambda-over-L", default="0.3:3.0:28", help="first:last:count or a,b,c")
+    s.add_argument("--lambda-over-L", default=None,
+                   help="first:last:count or a,b,c; default the case's waves.lambda_over_L")
     s.add_argument("--dt", type=positive_float, default=None, help="step (s), default T/50")
     s.add_argument("--processes", type=positive_int, default=2)
     s.add_argument("--scheduler", default=None,

@@ -97,8 +97,16 @@ def wave_amplitude(case, lambda_over_L: float, amplitude=None, steepness=None) -
     if amplitude is not None:
         if not (amplitude > 0 and math.isfinite(amplitude)):
             raise ValueError(f"wave amplitude = {amplitude} m must be > 0")
-        return float(amplitude)
-    return float(case.wave_amplitude)
+        name, A = "amplitude", float(amplitude)
+    else:
+        name, A = "waves.amplitude", float(case.wave_amplitude)
+    wavelength = lambda_over_L * case.length
+    if not 2 * A / wavelength < 1 / 7:             # the limit --steepness obeys
+        raise ValueError(f"{name} = {A:g} m gives H/lambda = {2 * A / wavelength:.3g} at "
+                         f"lambda/L = {lambda_over_L:g} (lambda = {wavelength:.4g} m); "
+                         f"allowed: H/lambda < 1/7 (the breaking limit), A < "
+                         f"{math.floor(1e4 * wavelength / 14) / 1e4:g} m")
+    return A
 
 
 #: per process: (case key, basis) -> the still-water equilibrium w of a nonlinear case
@@ -246,7 +254,11 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
     ``reference``, ``phases`` or ``harmonics``; ``no_amplitudes`` says why and
     ``settled`` is False."""
     from ..case import resolve
+    from .database_range import check_waves
     xw = deflection_points(resolve(case), deflection_x)       # bad points fail first
+    if prepared is None:            # waves and amplitude before any database build
+        wave_amplitude(resolve(case), lambda_over_L, amplitude, steepness)
+        check_waves(resolve(case), [structure], [lambda_over_L], "lambda_over_L")
     p = prepared or prepare(with_froude_krylov(case, froude_krylov), structure)
     omega = p.case.wave_frequency(lambda_over_L)
     A = wave_amplitude(p.case, lambda_over_L, amplitude, steepness)

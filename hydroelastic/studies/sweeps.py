@@ -29,6 +29,7 @@ from .pool import run_jobs
 from .prepare import prepare
 from .runs import (PERIODS, reference_amplitudes, steady_amplitudes, wave_amplitude, wave_run,
                    wave_system, with_froude_krylov)
+from .database_range import check_waves
 
 LOG = logging.getLogger(__name__)
 
@@ -95,6 +96,7 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
     amp = dict(amplitude=amplitude, steepness=steepness)
     for lol in lambdas:
         wave_amplitude(case, float(lol), **amp)        # a bad amplitude fails before any run
+    check_waves(case, structures, lambdas, "lambdas", coarse=coarse)   # before any solve
     per_unit = None if amplitude is None and steepness is None else 1.0
     periods = PERIODS if periods is None else periods
     lambdas = [float(v) for v in lambdas]
