@@ -25,7 +25,9 @@ This is the builder of the FMU runtime; what goes into an FMU (its
   and raises "Failed to instantiate model").
 
 An FMU is rebuilt only when its build key (code hash, case key, options,
-database key) differs from the one stored beside it.
+database key) differs from the one stored beside it, or when the archive is not the
+one its build wrote (its SHA-256, recorded beside it, differs: a truncated or emptied
+file is rebuilt, never reused; :func:`is_current`).
 """
 from __future__ import annotations
 
@@ -172,7 +174,7 @@ def build_fmu(model: str, config: dict, data: dict, dest: Path, key: str,
     from pythonfmu import FmuBuilder
     dest = Path(dest)
     key_file = dest.with_suffix(".fmu.key")
-    if not force and dest.exists() and key_file.exists() and key_file.read_text() == key:
+    if not force and is_current(dest, key):
         LOG.info("%s is up to date", dest)
         return dest
     chash = code_hash()
@@ -199,11 +201,58 @@ def build_fmu(model: str, config: dict, data: dict, dest: Path, key: str,
                              canHandleVariableCommunicationStepSize=True)
         _forget_modules(stage, core, script.stem)
         os.replace(partial, dest)
-    partial_key = key_file.with_name(f".{key_file.name}.{os.getpid()}")
-    partial_key.write_text(key)
-    os.replace(partial_key, key_file)
+    _write_beside(dest.with_suffix(".fmu.sha256"), archive_hash(dest))
+    _write_beside(key_file, key)
     LOG.info("built %s", dest)
     return dest
+
+
+def archive_hash(path) -> str:
+    """The SHA-256 of a file (an FMU archive), read in blocks."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _write_beside(path: Path, text: str) -> None:
+    partial = path.with_name(f".{path.name}.{os.getpid()}")
+    partial.write_text(text)
+    os.replace(partial, path)
+
+
+def is_current(dest, key: str) -> bool:
+    """Whether the FMU ``dest`` was built with ``key`` and is the archive that build wrote.
+
+    The key file beside it (``.fmu.key``) must hold ``key``, and the archive must match
+    the SHA-256 recorded beside it at the build (``.fmu.sha256``): a truncated, emptied
+    or replaced archive is not current (a warning; the caller rebuilds it).  An archive
+    built before the hashes were recorded is checked as a zip (every member's CRC) and
+    its hash recorded (where the folder can be written)."""
+    dest = Path(dest)
+    key_file, sha_file = dest.with_suffix(".fmu.key"), dest.with_suffix(".fmu.sha256")
+    try:
+        if not (dest.is_file() and key_file.is_file()) or key_file.read_text() != key:
+            return False
+        if sha_file.is_file():
+            if archive_hash(dest) == sha_file.read_text().strip():
+                return True
+            LOG.warning("%s is not the archive its build wrote (SHA-256 differs from %s: "
+                        "truncated or changed): rebuilt", dest, sha_file.name)
+            return False
+        with zipfile.ZipFile(dest) as zf:
+            bad = zf.testzip()
+        if bad is not None:
+            raise zipfile.BadZipFile(f"member {bad} is corrupt")
+    except (OSError, zipfile.BadZipFile, EOFError) as err:
+        LOG.warning("%s is unreadable or not a whole FMU archive (%s): rebuilt", dest, err)
+        return False
+    try:
+        _write_beside(sha_file, archive_hash(dest))
+    except OSError as err:
+        LOG.info("could not record the SHA-256 of %s: %s", dest, err)
+    return True
 
 
 def _forget_modules(stage: Path, core: str, script: str):

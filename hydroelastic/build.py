@@ -9,17 +9,20 @@ case or its database change, and never when the application does.
 """
 from __future__ import annotations
 
+import logging
 import math
 from pathlib import Path
 
 import numpy as np
 
-from fmus.build import build_fmu, build_key, code_hash
+from fmus.build import build_fmu, build_key, code_hash, is_current
 from fmus.structure.basis import dof_units
 from fmus.structure.beam import beam_to_dict
 
 from .case import STRUCTURES, basis_of, resolve
 from .structure import basis_from_case, beam_from_case
+
+LOG = logging.getLogger(__name__)
 
 
 def _interface(case, basis: str, beam=None, interface=None):
@@ -87,7 +90,7 @@ def build_structure_fmu(case, kind: str, out_dir, basis: str | None = None, data
     model = f"structure_{kind}"
     dest = Path(out_dir) / f"{case.name}_{model}_{basis}.fmu"
     key = build_key(code_hash(), case.key(), model, basis, db_key)
-    return build_fmu(model, config, data, dest, key, force)
+    return _build(model, config, data, dest, key, force)
 
 
 def hydro_config(case, basis: str, database, *, fk_panel_size=None) -> tuple[dict, dict]:
@@ -190,7 +193,19 @@ def build_hydro_fmu(case, basis: str, out_dir, database, force: bool = False, *,
         parts, suffix = ("froude_krylov", fk_panel_size), "_nlfk"
     dest = Path(out_dir) / f"{case.name}_hydro_{basis}{suffix}.fmu"
     key = build_key(code_hash(), case.key(), "hydro", basis, config["database_key"], *parts)
-    return build_fmu("hydro", config, data, dest, key, force)
+    return _build("hydro", config, data, dest, key, force)
+
+
+def _build(model: str, config: dict, data: dict, dest: Path, key: str, force: bool) -> Path:
+    """:func:`fmus.build.build_fmu` unless ``dest`` is current (its key and its recorded
+    SHA-256, :func:`fmus.build.is_current`); the folder is checked writable before the
+    build (an OSError naming it: a read-only or full cache, a file in the way)."""
+    from orchestrator.files import probe_folder
+    if not force and is_current(dest, key):
+        LOG.info("%s is up to date", dest)
+        return dest
+    probe_folder(dest.parent)
+    return build_fmu(model, config, data, dest, key, force=True)
 
 
 def build_all(case=None, out_dir=None, structures=STRUCTURES, with_hydro=True,

@@ -36,3 +36,27 @@ def write_text(path, text: str, encoding: str = "utf-8") -> Path:
     with atomic_path(path) as tmp:
         Path(tmp).write_text(text, encoding=encoding)
     return Path(path)
+
+
+def probe_folder(folder) -> Path:
+    """Create ``folder`` (and its parents) and write, flush and remove a small file in it.
+
+    Whatever would stop a later write (a read-only file system, no permission, a full
+    disk, a path longer than the file system allows, a file or a dangling link where a
+    folder is expected) raises its :class:`OSError` here, before any work, the path
+    named in it.  Returns the folder.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    probe = folder / f".probe.{os.getpid()}"
+    try:
+        with open(probe, "wb") as fh:
+            fh.write(b"\0" * 4096)
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError as err:          # the folder is what the caller names
+        raise OSError(err.errno, err.strerror, str(folder)) from None
+    finally:
+        with contextlib.suppress(OSError):
+            probe.unlink()
+    return folder

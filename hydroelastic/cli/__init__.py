@@ -147,8 +147,10 @@ class _FMUErrorsInTheError(logging.Filter):
 
 def main(argv=None) -> int:
     """Run one command.  Exit status: 0 done, 1 a run failed (an FMU error, a diverged
-    co-simulation, an internal error), 2 a usage error (a bad case, option or file),
-    130 interrupted by Ctrl-C, 143 by SIGTERM; the message is one line on stderr."""
+    co-simulation, a worker that died, a full disk or another fault of the operating
+    system, an internal error), 2 a usage error (a bad case, option or file, an ``--out``
+    that cannot be written), 130 interrupted by Ctrl-C, 143 by SIGTERM; the message is
+    one line on stderr (:mod:`.faults` for the operating system's faults)."""
     args = make_parser().parse_args(argv)
     level = logging.ERROR if args.quiet else logging.INFO if args.verbose else logging.WARNING
     logging.basicConfig(level=level,
@@ -157,6 +159,7 @@ def main(argv=None) -> int:
     from orchestrator.master import MasterError
 
     from ..case import CaseError
+    from ..studies.pool import PoolError
     echo = logging.getLogger("orchestrator.master")      # where a run's messages go
     quiet_echo = _FMUErrorsInTheError()
     if not args.verbose:
@@ -173,8 +176,19 @@ def main(argv=None) -> int:
     except MasterError as err:
         print(f"error: {_one_line(err)}", file=sys.stderr)
         return 1
-    except (CaseError, ValueError, FileNotFoundError, NotADirectoryError,
-            IsADirectoryError) as err:
+    except PoolError as err:             # a worker died, an unreachable scheduler
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    except OSError as err:               # the operating system said no: one line
+        if err.errno is None and isinstance(err, (FileNotFoundError, NotADirectoryError,
+                                                  IsADirectoryError)):
+            print(f"error: {err}", file=sys.stderr)    # a message of ours
+            return 2
+        from .faults import os_error_line
+        print(f"error: {os_error_line(err, args)}", file=sys.stderr)
+        return 2 if isinstance(err, (FileNotFoundError, NotADirectoryError,
+                                     IsADirectoryError)) else 1
+    except (CaseError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     except Exception as err:      # a bug: one line, the traceback with -v

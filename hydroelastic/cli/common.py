@@ -106,22 +106,21 @@ def positive_int(text) -> int:
 
 
 def out_folder(path) -> Path:
-    """The ``--out`` folder of a command, created; an existing file there is an error."""
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {str(out)!r} is a file; give a folder (it is created if "
-                         f"missing)")
-    out.mkdir(parents=True, exist_ok=True)
+    """The ``--out`` folder of a command, created and checked writable before any work
+    (:func:`.faults.probe_out`); an existing file there is an error."""
+    from .faults import probe_out
+    out = probe_out(path)    # a folder, created, writable: checked before the work (cli.faults)
     return out
 
 
 def out_file(path, suffix: str) -> Path:
     """An ``--out`` file of a command: not a folder, its folder created."""
+    from .faults import probe_out
     out = Path(path)
+    probe_out(out.parent)    # created, writable: checked before the work (cli.faults)
     if out.is_dir():
         raise ValueError(f"--out {str(out)!r} is a folder; give a file name ending in "
                          f"{suffix}")
-    out.parent.mkdir(parents=True, exist_ok=True)
     return out
 
 

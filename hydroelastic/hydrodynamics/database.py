@@ -306,6 +306,9 @@ def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=Non
     if basis.kind != basis_kind:
         raise DatabaseError(f"basis_kind = {basis_kind!r} but the basis given is {basis.kind!r}")
     key = database_key(case, basis, coarse=coarse, omegas=omegas, panel_size=panel_size)
+    if cache_dir is not False:       # a cache that cannot be written: said before the solve
+        from orchestrator.files import probe_folder
+        probe_folder(Path(cache_dir) if cache_dir is not None else default_cache_dir())
     w_res = resolved_omega(hull, case.g)
     if omegas is None:
         grid = frequency_grid(case, omega_top=w_res, coarse=coarse)

@@ -17,6 +17,7 @@ import logging
 import os
 import signal
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 
 LOG = logging.getLogger(__name__)
 
@@ -88,7 +89,32 @@ def _client(scheduler):
                            "'hydroelastic[cluster]'") from err
     if isinstance(scheduler, Client):
         return scheduler
-    return Client(scheduler)
+    import dask
+    from dask.utils import parse_timedelta
+    timeout = parse_timedelta(dask.config.get("distributed.comm.timeouts.connect"), "s")
+    try:
+        return Client(scheduler, timeout=timeout)
+    except (OSError, TimeoutError, ValueError, TypeError) as err:
+        reason = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise PoolError(
+            f"--scheduler {scheduler}: no dask scheduler answered within {timeout:g} s "
+            f"({reason}); start one there (dask scheduler), give its address "
+            f"(tcp://host:8786), or leave --scheduler out to run on local processes"
+        ) from None
+
+
+class PoolError(RuntimeError):
+    """A pool could not run its jobs: an unreachable scheduler, a worker that died.  The
+    message is one line that says what is kept and what to do."""
+
+
+def _died(err, done: int, total: int, journal) -> PoolError:
+    """The error of a worker killed under the pool (BrokenProcessPool, KilledWorker)."""
+    kept = (f"the {done} finished point(s) of {total} are kept in {journal.path}: rerun "
+            f"with --resume to run only the rest" if journal is not None else
+            f"{done} of {total} point(s) had finished (no journal: nothing is kept)")
+    return PoolError(f"a worker process died ({type(err).__name__}: killed by the system, "
+                     f"out of memory or SIGKILL?); {kept}")
 
 
 def run_jobs(fn, jobs, *, scheduler=None, processes: int = 2, progress=None,
@@ -151,7 +177,13 @@ def run_jobs(fn, jobs, *, scheduler=None, processes: int = 2, progress=None,
         try:
             futures = {client.submit(fn, jobs[k], pure=False): k for k in order}
             for fut in dask_completed(list(futures)):
-                finished(futures[fut], fut.result())
+                try:
+                    value = fut.result()
+                except Exception as err:
+                    if type(err).__name__ == "KilledWorker":
+                        raise _died(err, done, len(jobs), journal) from None
+                    raise
+                finished(futures[fut], value)
         except BaseException:
             client.cancel(list(futures))
             raise
@@ -168,6 +200,9 @@ def run_jobs(fn, jobs, *, scheduler=None, processes: int = 2, progress=None,
                 futures = {ex.submit(fn, jobs[k]): k for k in order}
                 for fut in as_completed(futures):
                     finished(futures[fut], fut.result())
+            except BrokenProcessPool as err:
+                _stop(ex)
+                raise _died(err, done, len(jobs), journal) from None
             except BaseException:
                 _stop(ex)
                 raise
