@@ -51,7 +51,8 @@ def structure_config(case, kind: str, basis: str, beam=None, interface=None) -> 
                 n_elastic_modes=case.n_elastic_modes,
                 n_elastic_modes_output=case.n_elastic_modes,
                 n_elements=case.n_elements, x_sections=list(case.x_sections),
-                damping_ratio=case.damping_ratio)
+                damping_ratio=case.damping_ratio,
+                **({"section_loads": case.section_loads} if kind == "modal" else {}))
 
 
 def _first_elastic_frequency(beam, case) -> float:

@@ -44,6 +44,8 @@ STRUCTURES = ("modal", "fem")
 #: hydro.froude_krylov: the database's linear Froude-Krylov and hydrostatic loads, or those
 #: on the instantaneous wetted hull (docs/nonlinear-loads.md)
 FROUDE_KRYLOV = ("linear", "nonlinear")
+#: structure.section_loads: the modal model's recovery of M(x), V(x) (docs/structure.md)
+SECTION_LOADS = ("force-summation", "mode-displacement")
 #: the interface basis each structure exchanges with the Hydro FMU
 BASIS_OF = {"modal": "modal", "fem": "stations"}
 
@@ -73,7 +75,7 @@ KEYS = {
              "extrapolate"),
     "stiffness": ("EI",),
     "structure": ("n_elastic_modes", "n_elements", "damping_ratio",
-                  "output_sections_x_over_L", "output_sections_x"),
+                  "output_sections_x_over_L", "output_sections_x", "section_loads"),
     "hydro": ("headings_deg", "omega_min", "omega_max", "n_omega", "panel_size",
               "memory_time", "irf_dt", "lid", "froude_krylov"),
     "waves": ("lambda_over_L", "amplitude"),
@@ -128,6 +130,7 @@ class Case:
     extra: dict = field(default_factory=dict)   # {"loads": {...}} with a [loads] table, else {}
     lid: object = "auto"          # hydro.lid: "auto", True or False (hydrodynamics.mesh)
     froude_krylov: str = "linear"  # hydro.froude_krylov: "linear" or "nonlinear" (Hydro FMU)
+    section_loads: str = "force-summation"  # structure.section_loads (the modal model)
 
     @property
     def beam_length(self) -> float:
@@ -142,6 +145,8 @@ class Case:
             d.pop("lid")
         if d.get("froude_krylov") == "linear":      # the default: keys as before it
             d.pop("froude_krylov")
+        if d.get("section_loads") == "force-summation":   # the default (the FMUs' code hash
+            d.pop("section_loads")                      # tells the modal FMUs before it)
         # [loads] (section moduli, SCF, deflection kind) is post-processing: not in the key
         d["extra"] = {k: v for k, v in d["extra"].items() if k != "loads"}
         if self.mesh_file:       # the mesh's content, not where the case is installed
@@ -409,7 +414,9 @@ def _structure(t: dict, hull: dict) -> dict:
         raise CaseError("structure.output_sections_x_over_L = [] and output_sections_x = []: "
                         "no output section; allowed: at least one")
     return dict(n_elastic_modes=n_modes, n_elements=n_el, damping_ratio=zeta,
-                x_sections=tuple(sorted(set(xs))))
+                x_sections=tuple(sorted(set(xs))),
+                section_loads=string(t, "section_loads", "structure", "force-summation",
+                                     choices=SECTION_LOADS))
 
 
 def _hydro(t: dict, hull: dict) -> dict:

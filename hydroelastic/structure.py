@@ -85,6 +85,8 @@ def structure_from_case(case, kind: str, basis: str | None = None, *, mass_scale
         mass_scale, stiffness_scale)
     kw = dict(n_elastic_modes=case.n_elastic_modes, n_elements=case.n_elements,
               x_sections=case.x_sections, damping_ratio=case.damping_ratio)
+    if kind == "modal":
+        kw["section_loads"] = case.section_loads
     kw.update({k: v for k, v in options.items() if v is not None})
     basis = basis or ("stations" if kind == "fem" else "modal")
     return build_structure(beam, kind, basis=basis, reference_beam=ref, **kw)

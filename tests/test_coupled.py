@@ -38,13 +38,17 @@ def test_cosimulation_matches_frequency_domain(runs, structure, lol):
 #: midship VBM amplitude (N m) of the default runs (dt = T/50, Gauss-Seidel, linear
 #: extrapolation) as the project computed them before the packages were rearranged
 #: (commit 557c4c1): a move of code must not move a number
-PINNED_VBM = {("modal", 0.5): 131927999.84122524, ("modal", 1.0): 741730059.7490566,
-              ("modal", 2.0): 475834465.8965487, ("fem", 0.5): 132659650.11694784,
+PINNED_VBM = {("modal", 0.5): 131560838.1917778, ("modal", 1.0): 741810116.7761817,
+              ("modal", 2.0): 475839941.6447918, ("fem", 0.5): 132659650.11694784,
               ("fem", 1.0): 742836367.5001142, ("fem", 2.0): 476307283.07208437}
 #: modal: to round-off; FE: the stations convolution is summed in 16-step blocks by one
 #: BLAS matrix product since the speed work (issue 12), which reorders the additions: the
 #: FE pins moved by 1.0e-12 and 7.5e-12 (relative); 1e-10 is still far below any change
 #: of model, scheme or step
+#: modal: the section loads by force summation since issue 21 (they were EI w''): the modal
+#: damping's internal moment, which the deformation method left out, moved the pins by
+#: -2.78e-3 (lambda/L 0.5), +1.08e-4 (1.0), +1.15e-5 (2.0); with zero damping the two
+#: methods agree to 1e-14 on this uniform beam (tests/test_section_loads.py)
 PINNED_REL = {"modal": 1e-12, "fem": 1e-10}
 
 

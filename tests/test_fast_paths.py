@@ -17,6 +17,8 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
+from hydroelastic.structure import structure_from_case
+
 REL = 1e-12
 
 
@@ -227,10 +229,18 @@ def _structures(case, db):
             "fem": structure_from_case(case, "fem", added_mass_inf=A["stations"])}
 
 
-@pytest.mark.parametrize("kind", ["modal", "fem"])
+@pytest.mark.parametrize("kind", ["modal", "fem", "modal_stations", "modal_deformation"])
 def test_fused_outputs_equal_state_vectors_and_section_loads(paper_case, shipped_databases,
                                                             kind):
-    st = _structures(paper_case, shipped_databases)[kind]
+    if kind == "modal_stations":
+        st = structure_from_case(paper_case, "modal", "stations", added_mass_inf=np.asarray(
+            shipped_databases["stations"]["added_mass_inf"].values, float))
+    elif kind == "modal_deformation":
+        st = structure_from_case(paper_case, "modal", section_loads="mode-displacement",
+                                 added_mass_inf=np.asarray(
+                                     shipped_databases["modal"]["added_mass_inf"].values, float))
+    else:
+        st = _structures(paper_case, shipped_databases)[kind]
     rng = np.random.default_rng(5)
     scale = 1e6
     F_prev = rng.normal(size=st.n_dof) * scale
@@ -241,7 +251,7 @@ def test_fused_outputs_equal_state_vectors_and_section_loads(paper_case, shipped
         F_prev = F
         out = st.outputs()
         q, qd, qdd = st.state_vectors()
-        M, V = st.section_loads(q, qd, qdd, F) if kind == "fem" else st.section_loads(q)
+        M, V = st.section_loads(q, qd, qdd, F)
         ref = dict(v=st.T @ qd, w=st.T @ q, a=st.T @ qdd, M=M, V=V,
                    q=st.modal_amplitudes() if kind == "fem" else q)
         for name, value in ref.items():

@@ -23,12 +23,14 @@ def prepared():
     return prepare("paper_barge", "modal")
 
 
+# the stable cell's vbm: 741740764.4479226 before the force-summation section loads (issue 21,
+# +1.08e-4: the modal damping's internal moment, tests/test_coupled.py PINNED_REL)
 @pytest.mark.parametrize("variant, scheme, scale, pinned", [
     ("hydro", "gs-linear", 0.4, dict(status="diverged", t_diverged=4.877485918999556,
                                      mean_iterations=1.0, max_iterations=1)),
     ("hydro", "aitken", 1.0, dict(status="diverged", t_diverged=10.83885759777679,
                                   mean_iterations=25.58974358974359, max_iterations=50)),
-    ("structure", "gs-linear", 1.0, dict(status="stable", vbm=741740764.4479226,
+    ("structure", "gs-linear", 1.0, dict(status="stable", vbm=741820697.1435169,
                                          mean_iterations=1.0, max_iterations=1)),
 ])
 def test_coupling_study_cell_is_what_it_was(prepared, variant, scheme, scale, pinned):

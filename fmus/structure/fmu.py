@@ -123,6 +123,9 @@ class StructureModalSlave(_StructureSlave):
     """Modal beam: analytic (or FE) free-free modes, exact Duhamel per wet mode."""
 
     kind = "modal"
+
+    def _options(self):
+        return dict(section_loads=self.config.get("section_loads", "force-summation"))
     description = ("Free-free Euler-Bernoulli beam, modal superposition with exact "
                    "Duhamel integration of the wet modes (paper's IRF method)")
 

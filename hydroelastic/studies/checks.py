@@ -20,7 +20,8 @@ warning with the estimated error.  The numbers behind them are measured
   modal structure leaves out is estimated by the dry (hydrostatic foundation
   only) frequency response of the modal model against the FE model of the same
   case under the wave's Froude-Krylov line load rho g b(x) A cos(k (x - L/2)),
-  as a fraction of the peak VBM along the hull (:func:`truncation_estimate`).
+  for the VBM, the VSF and the deflection, each as a fraction of its peak along
+  the hull, with the section where it is worst (:func:`truncation_estimate`).
 """
 from __future__ import annotations
 
@@ -42,7 +43,8 @@ ERROR_CONSTANT = {"gauss-seidel": 3.4, "gs-linear": 3.4, "iterative": 3.8, "jaco
 MAX_STEPS = 5_000_000
 #: the most points of one sweep
 MAX_POINTS = 2000
-#: relative modal-vs-FE difference of the midship VBM above which a modal run warns
+#: modal-vs-FE difference (a fraction of the peak along the hull) of the VBM, the VSF or
+#: the deflection above which a modal run warns
 TRUNCATION_TOLERANCE = 0.05
 
 
@@ -188,13 +190,20 @@ def check_run(case, structure: str, database, omegas, dt, periods, scheme_name: 
     return short
 
 
-def truncation_estimate(case, omega: float) -> float:
-    """max_x | |M_modal| - |M_FE| | / max_x |M_FE| over the output sections: the VBM
-    amplitudes of the dry frequency responses (hydrostatic foundation, no added mass) of
-    the modal and the FE model under the wave's Froude-Krylov line load.  Measured on
-    paper_barge (6 elastic modes): 0.10 at lambda/L = 0.3, 0.012 at 0.5, < 0.002 from
-    0.7 up; with EI = 1e9 N m2 0.82 at lambda/L = 1 (the co-simulated modal VBM is 3.7x
-    below the FE one there)."""
+#: the quantities of the truncation estimate: (model output, name in the warning)
+TRUNCATION_QUANTITIES = (("M", "VBM"), ("V", "VSF"), ("w", "deflection"))
+
+
+def truncation_estimate(case, omega: float) -> dict:
+    """The modal-vs-FE difference of each section quantity under the wave's load.
+
+    For the VBM, the VSF and the deflection at the output sections:
+    (max_x | |Q_modal| - |Q_FE| | / max_x |Q_FE|, the x of the worst section (m)), from
+    the dry frequency responses (hydrostatic foundation, no added mass) of the modal and
+    the FE model under the wave's Froude-Krylov line load.  Measured on paper_barge (6
+    elastic modes) for the VBM: 0.10 at lambda/L = 0.3, 0.012 at 0.5, < 0.002 from 0.7
+    up; with EI = 1e9 N m2 0.82 at lambda/L = 1 (the co-simulated modal VBM is 3.7x below
+    the FE one there)."""
     from ..structure import beam_from_case
     beam = beam_from_case(case)
     k = case.wave_number(omega)
@@ -203,31 +212,48 @@ def truncation_estimate(case, omega: float) -> float:
     w[[0, -1]] *= 0.5
     f = case.rho * case.g * beam.b(x) * case.wave_amplitude * np.exp(
         1j * k * (x - case.length / 2))
-    out = []
+    out = {}
     for kind in ("modal", "fem"):
         model = _model(case, kind)
         F = model.basis(x) @ (w * f)
-        out.append(np.abs(model.frequency_response(omega, F)["M"]))
-    scale = float(np.max(out[1]))
-    return float(np.max(np.abs(out[0] - out[1])) / scale) if scale > 0 else 0.0
+        r = model.frequency_response(omega, F)
+        xs = model.x_sections
+        deflection = (model.modes(xs).T @ r["q"] if kind == "modal"
+                      else model.fe.interpolate(r["q"], xs))
+        out[kind] = dict(M=np.abs(r["M"]), V=np.abs(r["V"]), w=np.abs(deflection))
+    est = {}
+    for key, name in TRUNCATION_QUANTITIES:
+        diff = np.abs(out["modal"][key] - out["fem"][key])
+        scale = float(np.max(out["fem"][key]))
+        j = int(np.argmax(diff))
+        est[name] = (float(diff[j] / scale) if scale > 0 else 0.0,
+                     float(_model(case, "fem").x_sections[j]))
+    return est
 
 
-def check_truncation(case, omegas, where: str = "") -> float:
-    """Warn (once) when the modal structure's truncation error estimate exceeds the
-    tolerance at any of the wave frequencies, or when a wave reaches the highest retained
-    dry mode.  Returns the largest estimate."""
+def check_truncation(case, omegas, where: str = "") -> dict:
+    """Warn (once per quantity) when the modal structure's estimated modal-vs-FE difference
+    of the VBM, the VSF or the deflection (:func:`truncation_estimate`) exceeds
+    :data:`TRUNCATION_TOLERANCE` of its peak at any of the wave frequencies, naming the
+    section where it is worst; warn when a wave reaches the highest retained dry mode.
+    Returns {quantity: (largest estimate, its omega, its x)}."""
     omegas = [float(w) for w in np.atleast_1d(omegas)]
-    est = [truncation_estimate(case, w) for w in omegas]
-    worst = int(np.argmax(est))
-    if est[worst] > TRUNCATION_TOLERANCE:
-        LOG.warning("%smodal truncation: with %d elastic modes the modal structure's VBM "
-                    "differs from the FE model's by an estimated %.1f%% of the peak VBM at "
-                    "omega = %.4g rad/s (dry response to the wave load); raise "
-                    "structure.n_elastic_modes in the case or use --structure fem", where, case.n_elastic_modes,
-                    100 * est[worst], omegas[worst])
+    per_wave = [truncation_estimate(case, w) for w in omegas]
+    worst = {}
+    for _, name in TRUNCATION_QUANTITIES:
+        i = int(np.argmax([e[name][0] for e in per_wave]))
+        worst[name] = (per_wave[i][name][0], omegas[i], per_wave[i][name][1])
+        if worst[name][0] > TRUNCATION_TOLERANCE:
+            LOG.warning("%smodal truncation: with %d elastic modes the modal structure's %s "
+                        "differs from the FE model's by an estimated %.1f%% of its peak at x = "
+                        "%.4g m (x/L %.3f), omega = %.4g rad/s (dry response to the wave load); "
+                        "raise structure.n_elastic_modes in the case or use --structure fem",
+                        where, case.n_elastic_modes, name, 100 * worst[name][0],
+                        worst[name][2], (worst[name][2] - case.x_aft) / case.length,
+                        omegas[i])
     top = float(np.max(_model(case, "modal").dry_elastic_frequencies))
     if max(omegas) >= top:
         LOG.warning("%sthe wave frequency %.4g rad/s reaches the highest retained dry mode "
                     "(%.4g rad/s): the modal model has no mode above the excitation; raise "
                     "structure.n_elastic_modes or use --structure fem", where, max(omegas), top)
-    return est[worst]
+    return worst
