@@ -152,6 +152,11 @@ def main(argv=None) -> int:
     that cannot be written), 130 interrupted by Ctrl-C, 143 by SIGTERM; the message is
     one line on stderr (:mod:`.faults` for the operating system's faults)."""
     args = make_parser().parse_args(argv)
+    import shlex
+
+    from . import outlock
+    outlock.COMMAND[:] = ["hydroelastic", shlex.join(sys.argv[1:] if argv is None
+                                                     else [str(a) for a in argv])]
     level = logging.ERROR if args.quiet else logging.INFO if args.verbose else logging.WARNING
     logging.basicConfig(level=level,
                         format="%(levelname)s %(name)s: %(message)s")
@@ -199,6 +204,7 @@ def main(argv=None) -> int:
         return 1
     finally:
         echo.removeFilter(quiet_echo)
+        outlock.release_all()           # the --out locks of this command
 
 
 if __name__ == "__main__":

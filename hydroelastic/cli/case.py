@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 import time
 
-from .common import add_case, add_structure, out_file, positive_int, write_csv
+from .common import add_case, add_structure, out_file, out_folder, positive_int, write_csv
 
 
 def cmd_modes(args) -> int:
@@ -89,7 +89,8 @@ def cmd_build(args) -> int:
     from ..build import build_all
     from ..case import structures
     t0 = time.perf_counter()
-    built = build_all(args.case, args.out, structures(args.structure),
+    out = None if args.out is None else out_folder(args.out)     # locked for this run
+    built = build_all(args.case, out, structures(args.structure),
                       with_hydro=not args.no_hydro, force=args.force)
     for name, path in built.items():
         print(f"{name:18s} {path}")

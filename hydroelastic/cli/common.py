@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..case import STRUCTURES
+from . import outlock
 
 
 def add_case(p) -> None:
@@ -107,20 +108,24 @@ def positive_int(text) -> int:
 
 def out_folder(path) -> Path:
     """The ``--out`` folder of a command, created and checked writable before any work
-    (:func:`.faults.probe_out`); an existing file there is an error."""
+    (:func:`.faults.probe_out`) and locked for this run (a second run into it is refused,
+    :mod:`hydroelastic.cli.outlock`); an existing file there is an error."""
     from .faults import probe_out
     out = probe_out(path)    # a folder, created, writable: checked before the work (cli.faults)
+    outlock.hold(out / outlock.LOCK_NAME, shown=out)     # one run at a time (cli.outlock)
     return out
 
 
 def out_file(path, suffix: str) -> Path:
-    """An ``--out`` file of a command: not a folder, its folder created."""
+    """An ``--out`` file of a command: not a folder, its folder created; locked for this
+    run (:mod:`hydroelastic.cli.outlock`)."""
     from .faults import probe_out
     out = Path(path)
     probe_out(out.parent)    # created, writable: checked before the work (cli.faults)
     if out.is_dir():
         raise ValueError(f"--out {str(out)!r} is a folder; give a file name ending in "
                          f"{suffix}")
+    outlock.hold(out.with_name(f".{out.name}.lock"), shown=out)
     return out
 
 

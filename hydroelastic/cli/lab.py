@@ -59,7 +59,8 @@ def cmd_coupling_run(args) -> int:
                         args.ratio_by)
     r = run_cell(p.structure_fmu, p.hydro_fmu, case, variant=args.variant, scheme=sch,
                  steps_per_period=args.steps, scale=args.scale, ratio_by=args.ratio_by,
-                 periods=args.periods, reference=ref, out_dir=args.out)
+                 periods=args.periods, reference=ref,
+                 out_dir=None if args.out is None else out_folder(args.out))
     ratios = mass_ratios(case, args.structure, p.database, scale=args.scale,
                          ratio_by=args.ratio_by)
     rho = predicted_rho(case, args.structure, p.database, args.variant, sch, r["dt"],

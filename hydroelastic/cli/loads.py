@@ -119,6 +119,8 @@ def cmd_long_term(args) -> int:
     years = _levels(args.years, "--years", 0, 1e4)
     if not 0 < args.at_sea_fraction <= 1:
         raise ValueError(f"--at-sea-fraction {args.at_sea_fraction}: allowed (0, 1]")
+    if args.sea_states:            # before any work: the folder is this case's and structure's
+        check_sea_states_folder(Path(args.sea_states), case, args.structure)
     out = out_folder(args.out)
     t0 = time.perf_counter()
     transfers = _transfers(case, args.structure, cells)
@@ -168,6 +170,50 @@ def cmd_long_term(args) -> int:
                                    f"{r['value_neg']:.4e}" for r in td))
         print(f"wrote {args.out}/return_values_td.csv")
     return 0
+
+
+def check_sea_states_folder(folder, case, structure) -> None:
+    """A ``--sea-states`` folder is a finished sea-states run of ``case`` and
+    ``structure``, not being written: every record of its ``short_term.csv`` has its
+    ``vbm_<name>.nc``, run for this case (its journal key) and this structure; a
+    ValueError (a FileNotFoundError for a missing file) names the folder, the record
+    and what differs."""
+    import csv
+
+    import xarray as xr
+
+    from ..studies.journal import key_fields
+    from .outlock import holder
+    shown = f"--sea-states {str(folder)!r}"
+    busy = holder(folder)
+    if busy:
+        raise ValueError(f"{shown} is being written by a running run (pid {busy.get('pid')}: "
+                         f"{busy.get('command', '?')}); wait for it to end")
+    for name in ("sea_states.jsonl", "short_term.csv"):
+        if not (folder / name).is_file():
+            raise FileNotFoundError(f"{shown}: no {name} (give the --out folder of a "
+                                    f"finished hydroelastic sea-states run)")
+    with (folder / "short_term.csv").open(newline="") as fh:
+        names = sorted({r.get("name", "") for r in csv.DictReader(fh)})
+    for n in names:
+        path = folder / f"vbm_{n}.nc"
+        try:
+            with xr.open_dataset(path) as ds:
+                attrs = dict(ds.attrs)
+        except (OSError, ValueError, RuntimeError):
+            raise FileNotFoundError(f"{shown}: sea state {n!r} of short_term.csv has no "
+                                    f"readable vbm_{n}.nc (an unfinished or damaged "
+                                    f"sea-states folder: rerun it with --resume)") from None
+        if attrs.get("structure") != structure:
+            raise ValueError(f"{shown}: sea state {n!r} was run with --structure "
+                             f"{attrs.get('structure')}, this long term is --structure "
+                             f"{structure}; give a sea-states folder of the same structure")
+        key = key_fields(attrs.get("journal_key"))
+        if key and key.get("case") != case.key():
+            raise ValueError(f"{shown}: sea state {n!r} was run for another case (or other "
+                             f"case settings: case key {key.get('case')}, case "
+                             f"{case.name!r} has {case.key()}); give a sea-states folder of "
+                             f"the same case")
 
 
 def _time_domain_long_term(folder, case, q, j, levels, report, out, at_sea) -> list:

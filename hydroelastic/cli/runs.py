@@ -210,9 +210,9 @@ def cmd_demo(args) -> int:
     from .case import cmd_modes
     from .sweeps import cmd_rao
     case = resolve(args.case)
-    out = Path(args.out)
     lols, where = case_lambdas(args.lambdas, case, "--lambdas")
     check_wave_options(args, case, ("modal", "fem"), [1.0] + lols, where)  # before any solve
+    out = out_folder(args.out)          # locked for the whole demo
     t0 = time.perf_counter()
     print(f"== {case.name}: {case.description}")
     cmd_modes(argparse.Namespace(case=args.case, n_modes=6, elements=None,

@@ -119,7 +119,7 @@ def _died(err, done: int, total: int, journal) -> PoolError:
 
 def run_jobs(fn, jobs, *, scheduler=None, processes: int = 2, progress=None,
              cost=None, on_result=None, journal=None, key=None,
-             to_journal=None) -> list:
+             to_journal=None, kept=None) -> list:
     """``[fn(job) for job in jobs]`` on a local process pool or a dask cluster.
 
     Parameters
@@ -138,6 +138,10 @@ def run_jobs(fn, jobs, *, scheduler=None, processes: int = 2, progress=None,
         not run (their journal rows are returned), every finished one is
         appended to it at once (``to_journal(result)`` if given: what of a result
         the journal keeps).
+    kept : callable, optional
+        ``kept(index, row)`` -> bool: whether the files of a point found in the
+        journal are still there and belong to its key; a point whose files do not
+        is run again (never a journal row beside files of another run).
 
     An interruption (KeyboardInterrupt, or SIGTERM turned into one by the command
     line) terminates the local workers at once and propagates; what finished is
@@ -151,6 +155,8 @@ def run_jobs(fn, jobs, *, scheduler=None, processes: int = 2, progress=None,
         todo = []
         for k, kk in enumerate(keys):
             row = journal.get(kk)
+            if row is not None and kept is not None and not kept(k, row):
+                row = None
             if row is None:
                 todo.append(k)
             else:

@@ -19,8 +19,11 @@ pool (:func:`hydroelastic.studies.pool.run_jobs`).
 from __future__ import annotations
 
 import csv
+import logging
 import math
+import re
 import time
+import unicodedata
 from pathlib import Path
 
 import numpy as np
@@ -33,10 +36,12 @@ from ..coupling import coupled_system
 from ..loads.spectral import COMPONENT_RANGE, component_range
 from ..results import recorded_deflection
 
-from .journal import Journal, point_key
+from .journal import Journal, key_fields, point_key
 from .pool import run_jobs
 from .prepare import prepare
 from .sweeps import RADIATION
+
+LOG = logging.getLogger(__name__)
 
 
 def read_scatter(path) -> list[dict]:
@@ -44,8 +49,11 @@ def read_scatter(path) -> list[dict]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"scatter file {str(path)!r} does not exist")
+    from ..case_checks import csv_dict_rows
+    known = ("Hs", "Tp", "Tz", "heading_deg", "duration_s", "gamma", "spectrum", "seed",
+             "name", "n_seeds", "occurrences")
     with path.open(newline="", encoding="utf-8-sig") as fh:
-        rows = list(csv.DictReader(fh))
+        rows = csv_dict_rows(fh.read(), known)     # "Hs [m]" headers too
     if not rows:
         raise ValueError(f"scatter file {path} holds no sea state")
     period = "Tz" if "Tz" in rows[0] and "Tp" not in rows[0] else "Tp"
@@ -95,13 +103,40 @@ def read_scatter(path) -> list[dict]:
                              f"{s['heading_deg']} must be a finite angle (180 = head seas)")
         s["row"] = f"row {k + 2} of {path.name}"
         out.append(s)
-    names = [s["name"] for s in out]
-    names += [f"{s['name']}_s{j}" for s in out if s["n_seeds"] > 1 for j in range(s["n_seeds"])]
-    dup = sorted({n for n in names if names.count(n) > 1})
-    if dup:
-        raise ValueError(f"scatter file {path}: sea-state name(s) {', '.join(dup)} used twice "
-                         f"(each names its output files)")
+    check_names(out)                   # the rows (the groups of their seeds)
+    check_names(expand_seeds(out))     # and the records' file stems
     return out
+
+
+#: what a sea-state name (a file stem: vbm_<name>.nc, loads_<name>.csv, ...) may be
+NAME_PATTERN = re.compile(r"[^\W_][\w.+-]*")
+#: at most this many characters in a sea-state name
+MAX_NAME = 100
+
+
+def check_names(states) -> None:
+    """Every record name is a safe file stem, and no two are one file: a ValueError
+    names the row of the first that is not (a path such as ``../x`` or ``a/b``, a
+    character other than letters, digits and ``_ . + -``, or a name that equals another
+    when upper and lower case are not told apart, as on macOS and Windows)."""
+    seen = {}
+    for k, s in enumerate(states):
+        name = s.get("name")
+        row = s.get("row", f"entry {k + 1}")
+        at = f"sea state {name!r} ({row})"
+        if not isinstance(name, str) or len(name) > MAX_NAME \
+                or not NAME_PATTERN.fullmatch(name):
+            raise ValueError(f"{at}: the name is not allowed: it names the output files "
+                             f"(vbm_<name>.nc, ...), so give 1-{MAX_NAME} letters, digits, "
+                             f"'_', '.', '+' or '-', starting with a letter or a digit")
+        fold = unicodedata.normalize("NFC", name).casefold()
+        if fold in seen:
+            other, other_row = seen[fold]
+            same = "" if other == name else f" as {other!r} (one file where case is not " \
+                                              f"told apart)"
+            raise ValueError(f"{at}: the name collides with {other_row}{same}; give each "
+                             f"sea state its own name (it names its output files)")
+        seen[fold] = (name, row)
 
 
 #: at most this many seeds per scatter row
@@ -257,26 +292,32 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
     case = with_froude_krylov(resolve(case), froude_krylov)
     states = read_scatter(scatter) if isinstance(scatter, (str, Path)) else list(scatter)
     states = expand_seeds(states)
+    check_names(states)
     prepared = prepare(case, structure, build_dir)
     check_states(case, states, prepared.database, dt)
     ctx = _analysis_context(case, structure, states, prepared.database, section_modulus,
                             sn_curve, scf, split_fraction) if analysis else None
     jobs = [(case, structure, s, dt, radiation, build_dir) for s in states]
+    # the key holds the step taken (Tp / 50 or dt), not the option
+    def key(j):
+        return point_key(study="sea-state", case=case.key(), structure=j[1], state=j[2],
+                         dt=j[2]["Tp"] / 50 if j[3] is None else float(j[3]), radiation=j[4])
+
+    keys = [key(j) for j in jobs]
     out = None if out_dir is None else Path(out_dir)
     journal = None if out is None else Journal(out / "sea_states.jsonl", resume=resume)
 
     def finished(k, row):
         if out is not None:
-            write_series(row, out)
+            write_series(row, out, key=keys[k])
         if ctx is not None:
             _analyse(row, ctx, case, out, figures)
 
     rows = run_jobs(_sea_state_job, jobs, scheduler=scheduler, processes=processes,
                     progress=progress, cost=lambda j: j[2]["duration_s"] / j[2]["Tp"],
                     on_result=finished if (out is not None or ctx is not None) else None,
-                    journal=journal, key=lambda j: point_key(
-                        study="sea-state", case=case.key(), structure=j[1], state=j[2],
-                        dt=j[3], radiation=j[4]),
+                    journal=journal, key=key,
+                    kept=lambda k, row: series_belongs(row, out, keys[k]),
                     to_journal=lambda row: {k: v for k, v in row.items()
                                             if k not in SERIES + ("short_term", "fatigue")})
     for row in rows:
@@ -353,8 +394,11 @@ def write_summary(rows, out_dir) -> Path:
     return path
 
 
-def write_series(r, out_dir) -> Path:
-    """``vbm_<name>.csv`` and ``vbm_<name>.nc`` of one sea state."""
+def write_series(r, out_dir, key: str | None = None) -> Path:
+    """``vbm_<name>.csv`` and ``vbm_<name>.nc`` of one sea state; ``key`` (its journal
+    key) goes into the NetCDF's ``journal_key`` attribute, so that a resume knows the
+    files are the point's (:func:`series_belongs`).  The CSV is written first: a
+    NetCDF file with the key is never beside a CSV of another run."""
     import xarray as xr
     out = Path(out_dir)
     stem = f"vbm_{r['name']}"
@@ -366,6 +410,8 @@ def write_series(r, out_dir) -> Path:
     sel = r["time"] >= r["t_stats_start"]
     tp = turning_points(r["M"][sel])
     attrs = {c: r[c] for c in SUMMARY_COLUMNS}
+    if key is not None:
+        attrs["journal_key"] = key
     data = {"M_mid": ("time", r["M"], {"unit": "N.m", "description": "midship vertical "
                                                                     "bending moment"}),
             "eta": ("time", r["eta"], {"unit": "m", "description": "wave elevation, midship"}),
@@ -393,6 +439,39 @@ def write_series(r, out_dir) -> Path:
     with atomic_path(out / f"{stem}.nc") as tmp:
         ds.to_netcdf(tmp)
     return out / f"{stem}.nc"
+
+
+def series_key(path) -> str | None:
+    """The ``journal_key`` of a ``vbm_<name>.nc`` (None: no such file, it does not open,
+    or it was written without one)."""
+    import xarray as xr
+    try:
+        with xr.open_dataset(path) as ds:
+            return ds.attrs.get("journal_key")
+    except (OSError, ValueError, RuntimeError):
+        return None
+
+
+def series_belongs(r, out_dir, key: str) -> bool:
+    """Whether the series files of a journal row are there and belong to its ``key``;
+    False (the point is run again, with a warning) if a file is missing, does not open
+    or holds another run's series."""
+    if out_dir is None:
+        return True
+    out = Path(out_dir)
+    stem = f"vbm_{r['name']}"
+    if not (out / f"{stem}.csv").is_file():
+        why = f"{stem}.csv is missing"
+    elif (got := series_key(out / f"{stem}.nc")) is None:
+        why = f"{stem}.nc is missing or unreadable"
+    elif got != key:
+        theirs, ours = key_fields(got), key_fields(key)
+        diff = sorted(k for k in set(theirs) | set(ours) if theirs.get(k) != ours.get(k))
+        why = f"{stem}.nc holds another run's series (differing: {', '.join(diff)})"
+    else:
+        return True
+    LOG.warning("resume: sea state %r is run again: %s", r["name"], why)
+    return False
 
 
 def read_series(r, out_dir) -> dict:

@@ -27,9 +27,9 @@ from .checks import check_run
 from .journal import point_key
 from .pool import run_jobs
 from .prepare import prepare
-from .runs import (PERIODS, reference_amplitudes, steady_amplitudes, wave_amplitude, wave_run,
-                   wave_system, with_froude_krylov)
 from .database_range import check_waves
+from .runs import (PERIODS, STEPS_PER_PERIOD, reference_amplitudes, steady_amplitudes,
+                   wave_amplitude, wave_run, wave_system, with_froude_krylov)
 
 LOG = logging.getLogger(__name__)
 
@@ -110,17 +110,21 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
         refs[s] = fd
     jobs = [(case, s, lol, dt, periods, radiation, build_dir, coarse, amp, xw)
             for s in structures for lol in lambdas]
-    # the points enter a journal key only when there are others than the sections (the
-    # keys of a sweep at the sections alone are those of the journals before them)
-    extra = {} if xw == deflection_points(case) else {"deflection_x": list(xw)}
     weight = {"fem": 4.0}
+
+    def key(j):
+        """The point's settings as they are run: the step taken (T / 50 or dt), the wave
+        amplitude (of the case, of --amplitude or of --steepness), the deflection
+        points (the sections or --deflection-x)."""
+        T = 2 * math.pi / case.wave_frequency(j[2])
+        return point_key(study="rao", case=case.key(), structure=j[1], lambda_over_L=j[2],
+                         dt=T / STEPS_PER_PERIOD if j[3] is None else float(j[3]),
+                         periods=j[4], radiation=j[5], coarse=j[7],
+                         wave_amplitude=wave_amplitude(case, j[2], **j[8]),
+                         deflection_x=list(j[9]))
+
     rows = run_jobs(_rao_job, jobs, scheduler=scheduler, processes=processes,
-                    progress=progress, journal=journal,
-                    key=lambda j: point_key(study="rao", case=case.key(), structure=j[1],
-                                            lambda_over_L=j[2], dt=j[3], periods=j[4],
-                                            radiation=j[5], coarse=j[7],
-                                            **{k: v for k, v in j[8].items() if v is not None},
-                                            **extra),
+                    progress=progress, journal=journal, key=key,
                     cost=lambda j: weight.get(j[1], 1.0) / math.sqrt(j[2]))
     for row in rows:
         fd = refs[row["structure"]]
