@@ -31,8 +31,8 @@ from .case_checks import (CaseError, DEFLECTIONS, EXTRAPOLATE, MAX_CASE_BYTES,
                           MAX_SECTIONS, MAX_SECTION_MODULUS_M3, MAX_SWEEP, MAX_TABLE_POINTS,
                           MESH_FORMATS, as_integer, as_number, boolean, case_name, check_case,
                           check_covers, check_keys, check_mass, check_mesh_depth, description,
-                          integer, lid_setting, mesh_path, number, number_list, segments_csv,
-                          show, string, type_name)
+                          integer, lid_setting, mesh_digest, mesh_path, number, number_list,
+                          segments_csv, show, string, type_name)
 from .dispersion import frequency_from_wavelength, wavenumber
 
 LOG = logging.getLogger(__name__)
@@ -150,7 +150,7 @@ class Case:
         # [loads] (section moduli, SCF, deflection kind) is post-processing: not in the key
         d["extra"] = {k: v for k, v in d["extra"].items() if k != "loads"}
         if self.mesh_file:       # the mesh's content, not where the case is installed
-            d["mesh_sha"] = hashlib.sha256(Path(self.mesh_file).read_bytes()).hexdigest()
+            d["mesh_sha"] = mesh_digest(self.mesh_file)
             d["mesh_file"] = Path(self.mesh_file).name
         blob = json.dumps(d, sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -211,7 +211,7 @@ def resolve(case: str | Path | Case | None) -> Case:
         if path.stat().st_size > MAX_CASE_BYTES:
             raise CaseError(f"case file {str(path)!r} holds {path.stat().st_size} bytes; "
                             f"allowed: at most {MAX_CASE_BYTES / 1e6:g} MB")
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")      # a byte-order mark is no error
     except (OSError, ValueError) as err:       # UnicodeDecodeError, NUL in the path
         if isinstance(err, CaseError):
             raise

@@ -73,6 +73,13 @@ MESH_FORMATS = {"hydrostar": (".hst",), "hst": (".hst",), "nemoh": (".mar", ".da
 EXTRAPOLATE = ("none", "constant")
 #: the CSV columns of a segmented-model mass table
 SEGMENT_COLUMNS = ("mass_kg", "x_fwd_cut_m")
+#: the unit of each CSV column a reader knows without a unit in its name (the scatter files)
+COLUMN_UNITS = {"Hs": "m", "Tp": "s", "Tz": "s", "gamma": "-", "occurrences": "-",
+                "probability": "-", "weight": "-", "n_seeds": "-", "seed": "-"}
+#: other spellings of the units in a ``name [unit]`` header
+UNIT_SPELLINGS = {"deg": "deg", "degree": "deg", "degrees": "deg", "s": "s", "sec": "s",
+                  "second": "s", "seconds": "s", "m": "m", "kg": "kg", "kn": "kn",
+                  "knot": "kn", "knots": "kn", "kt": "kn", "-": "-", "": "-", "1": "-"}
 
 
 # --- messages ----------------------------------------------------------------------
@@ -278,7 +285,14 @@ def text_of(path: Path, name: str, expected: str, limit: int | None = None) -> s
         text = None
     if text is None:
         raise CaseError(f"{name}: {path} is not a text file; expected {expected}")
-    return text
+    return text.removeprefix("\ufeff")          # a byte-order mark (Excel, Notepad)
+
+
+def mesh_digest(path) -> str:
+    """SHA-256 of a mesh file's contents, a UTF-8 byte-order mark left out (the file
+    with and without one is the same mesh: the same case and database keys)."""
+    import hashlib
+    return hashlib.sha256(Path(path).read_bytes().removeprefix(b"\xef\xbb\xbf")).hexdigest()
 
 
 def mesh_path(value, base_dir, fmt: str) -> Path:
@@ -300,7 +314,7 @@ def segments_csv(value, base_dir) -> tuple[Path, list, list]:
     name = f"mass.csv = {show(value)}"
     need = f"a CSV table with columns {', '.join(SEGMENT_COLUMNS)}"
     try:
-        rows = list(csv.DictReader(io.StringIO(text_of(path, name, need))))
+        rows = csv_dict_rows(text_of(path, name, need), SEGMENT_COLUMNS)
     except csv.Error:
         raise CaseError(f"{name}: {path} is not {need}") from None
     cols = set(rows[0]) if rows else set()
@@ -323,6 +337,34 @@ def segments_csv(value, base_dir) -> tuple[Path, list, list]:
                                 f"{'positive ' if c == 'mass_kg' else ''}finite number")
             out[c].append(v)
     return path, out["mass_kg"], out["x_fwd_cut_m"]
+
+
+def csv_column(header, known) -> str:
+    """The reader's name of a CSV header cell ``known`` to it, for the project's ``name
+    [unit]`` headers: ``Hs [m]`` -> ``Hs``, ``mass [kg]`` -> ``mass_kg``, ``heading
+    [deg]`` -> ``heading_deg`` (units of :data:`COLUMN_UNITS` or the name's ``_unit``
+    suffix); anything else stripped and unchanged (a wrong unit, ``Hs [ft]``, is then an
+    unknown or missing column of the reader's message)."""
+    if not isinstance(header, str):
+        return header
+    text = header.strip()
+    m = re.fullmatch(r"(.*?)\s*\[\s*([^\]]*?)\s*\]", text)
+    if not m:
+        return text
+    name, unit = m.group(1).strip(), UNIT_SPELLINGS.get(m.group(2).lower(), m.group(2))
+    for cand in (f"{name}_{unit}", name):
+        want = COLUMN_UNITS.get(cand, cand.rsplit("_", 1)[-1] if "_" in cand else None)
+        if cand in known and want == unit:
+            return cand
+    return text
+
+
+def csv_dict_rows(text: str, known) -> list[dict]:
+    """The rows of a CSV text as dicts keyed by :func:`csv_column` of the header (a
+    UTF-8 byte-order mark ignored)."""
+    reader = csv.DictReader(io.StringIO(text.removeprefix("\ufeff")))
+    rows = list(reader)
+    return [{csv_column(k, known): v for k, v in r.items()} for r in rows]
 
 
 @contextlib.contextmanager

@@ -158,7 +158,7 @@ def provenance(case, prepared=None, system=None) -> dict:
     from .version import __version__
     text = ""
     if case.source and Path(case.source).is_file():
-        text = Path(case.source).read_text(encoding="utf-8", errors="replace")
+        text = Path(case.source).read_text(encoding="utf-8-sig", errors="replace")
     attrs = dict(Conventions="CF-1.8", source=f"hydroelastic {__version__}",
                  institution="hydroelastic toolkit", case_name=case.name,
                  case_key=case.key(), case_file=str(case.source), case_file_text=text,

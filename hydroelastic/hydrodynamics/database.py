@@ -149,7 +149,8 @@ def _hydro_fields(case, explicit_grid: bool = False, explicit_panels: bool = Fal
     if not explicit_grid:     # frequency_grid: the shortest wave sets where it turns geometric
         d["shortest_wave_over_L"] = case.lambda_over_L[0]
     if case.mesh_file:
-        d["mesh_sha"] = hashlib.sha256(Path(case.mesh_file).read_bytes()).hexdigest()
+        from ..case_checks import mesh_digest
+        d["mesh_sha"] = mesh_digest(case.mesh_file)
     return d
 
 

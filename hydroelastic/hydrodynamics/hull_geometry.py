@@ -169,15 +169,30 @@ def section_cuts(tri: np.ndarray, x) -> tuple[np.ndarray, np.ndarray]:
     return breadth, area
 
 
+def read_mesh(path, mesh_format: str):
+    """``capytaine.load_mesh`` of a mesh file; a file that starts with a UTF-8 byte-order
+    mark (Excel, Notepad) reads like the same file without one."""
+    import capytaine as cpt
+    path = Path(path)
+    with open(path, "rb") as fh:
+        bom = fh.read(3) == b"\xef\xbb\xbf"
+    if not bom:
+        return cpt.load_mesh(str(path), file_format=mesh_format)
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        plain = Path(tmp) / path.name
+        plain.write_bytes(path.read_bytes()[3:])
+        return cpt.load_mesh(str(plain), file_format=mesh_format)
+
+
 @functools.lru_cache(maxsize=8)
 def _load_triangles(mesh_file: str, mesh_format: str, scale: float) -> np.ndarray:
     """Triangles of the immersed part of a mesh file, scaled to full scale."""
-    import capytaine as cpt
     path = Path(mesh_file)
     if not path.is_file():
         raise HullGeometryError(f"mesh_file = {str(path)!r}: no such file")
     try:
-        mesh = cpt.load_mesh(str(path), file_format=mesh_format)
+        mesh = read_mesh(path, mesh_format)
     except Exception as err:  # capytaine raises various errors for unreadable files
         raise HullGeometryError(
             f"mesh_file = {str(path)!r} (mesh_format = {mesh_format!r}) could not be read: "

@@ -507,7 +507,8 @@ def load_hull_mesh(path, file_format: str, scale: float = 1.0, lid: bool = True,
     if not path.is_file():
         raise MeshError(f"mesh file {str(path)!r} does not exist")
     try:
-        raw = cpt.load_mesh(str(path), file_format=file_format)
+        from .hull_geometry import read_mesh
+        raw = read_mesh(path, file_format)
     except Exception as err:
         raise MeshError(f"mesh file {str(path)!r} (format {file_format!r}) could not be read: "
                         f"{err}") from err
