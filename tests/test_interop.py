@@ -372,7 +372,8 @@ def test_bad_wamit_files(case, wamit_files, tmp_path):
         import_wamit(p, case, csv)
     p = _copy(d, tmp_path)
     _drop(p.with_suffix(".hst"), lambda f: "12" not in f[:2])
-    with pytest.raises(InteropError, match=r"pb.hst has no entry for mode\(s\) 12"):
+    with pytest.raises(InteropError,
+                       match=r"pb.hst has no diagonal entry \(I = J\) for mode\(s\) 12"):
         import_wamit(p, case, csv)
     p = _copy(d, tmp_path)
     with p.with_suffix(".1").open("a") as fh:

@@ -198,18 +198,25 @@ def summary(ds: xr.Dataset) -> str:
     C = np.diag(ds["hydrostatic_stiffness"].transpose("influenced_dof", "radiating_dof").values)
     heads = ", ".join(f"{math.degrees(float(h)):.0f}" for h in np.atleast_1d(
         ds["wave_direction"].values))
+    imported = "import_format" in a
+    solver = (f"imported from {a['import_format']} {a.get('import_source')}" if imported
+              else f"Capytaine {a.get('capytaine_version')}")
     lines = [
         f"hydrodynamic database: case {a.get('case_name')}, basis {a.get('basis_kind')} "
         f"({len(names)} dofs, signature {a.get('basis_signature')})",
-        f"  key {a.get('database_key')}, Capytaine {a.get('capytaine_version')}, created "
+        f"  key {a.get('database_key')}, {solver}, created "
         f"{a.get('creation_time')}" + (f", file {a['file']}" if "file" in a else ""),
         f"  water: rho {a.get('rho')} kg/m3, g {a.get('g')} m/s2, depth {a.get('depth')} m",
-        f"  mesh: {a.get('mesh_panels')} hull panels + {a.get('lid_panels')} lid panels, "
-        f"panel size {float(a.get('panel_size', np.nan)):.3g} m "
-        f"(resolved up to {float(a.get('omega_resolved', np.nan)):.3g} rad/s), "
-        f"source {a.get('mesh_source')}",
-        f"  frequencies: {w.size} from {w.min():.4g} to {w.max():.4g} rad/s, + omega = inf; "
-        f"headings {heads} deg",
+        (f"  mesh: not in the file (solved by {a['import_format']}: panels, lid and resolved "
+         f"frequency unknown here)" if imported and "mesh_panels" not in a else
+         f"  mesh: {a.get('mesh_panels')} hull panels + {a.get('lid_panels')} lid panels, "
+         f"panel size {float(a.get('panel_size', np.nan)):.3g} m "
+         f"(resolved up to {float(a.get('omega_resolved', np.nan)):.3g} rad/s), "
+         f"source {a.get('mesh_source')}"),
+        f"  frequencies: {w.size} from {w.min():.4g} to {w.max():.4g} rad/s, "
+        + (f"A_inf {a.get('import_added_mass_inf')}, hydrostatics "
+           f"{a.get('import_hydrostatics')}" if imported else "+ omega = inf")
+        + f"; headings {heads} deg",
         f"  IRF: dt {a.get('irf_dt')} s up to {a.get('irf_duration')} s, tail "
         f"{a.get('irf_tail')} (n = {a.get('irf_tail_exponent')})",
         f"  Ogilvie check {a.get('ogilvie_omega_range')} rad/s: added mass "
@@ -219,9 +226,12 @@ def summary(ds: xr.Dataset) -> str:
         + (f" ({a['added_mass_inf_reason']})" if "added_mass_inf_reason" in a else "")
         + f"; fitted to Ogilvie's relation differs from the omega = inf solve by at most "
         f"{100 * float(a.get('added_mass_inf_ogilvie_rel_diff', np.nan)):.2f} % (diagonal)",
-        f"  lid: {a.get('lid_reason', 'uniform panels with a lid')}; "
-        f"{a.get('damping_noise', 'damping noise not checked')}",
-        f"  solve time {float(a.get('solve_time_s', np.nan)):.1f} s",
+        (f"  lid: {a.get('lid_reason', 'uniform panels with a lid')}; " if not imported
+         else "  ") + f"{a.get('damping_noise', 'damping noise not checked')}",
+    ]
+    if "solve_time_s" in a:
+        lines.append(f"  solve time {float(a['solve_time_s']):.1f} s")
+    lines += [
         "  dof              A_inf (diag)       C (diag)",
     ]
     for n, ai, ci in zip(names, Ainf, C):

@@ -7,8 +7,12 @@ dofs, exp(-i omega t) and the midship phase reference, then call
 coefficients: the IRF (:func:`hydroelastic.hydrodynamics.irf.add_irf` with the
 case's ``irf_dt`` and ``memory_time``), the basis fields, A_inf when the source
 has no infinite-frequency solve (fitted to Ogilvie's relation), the hydrostatics
-when it has none (rho g int b phi_i phi_j dx on the case's beam), the Ogilvie
-check and the provenance attributes.
+when it has none (rho g int b phi_i phi_j dx on the case's beam) and the provenance
+attributes, and runs the quality gates of a database we build
+(:func:`hydroelastic.hydrodynamics.database.finish_database`: negative damping in the
+case's wave band refused, damping noise above it caps the IRF, the Ogilvie check, an
+A_inf consistent with A(omega) or refused) and the heading check (every heading of the
+case in the source).
 """
 from __future__ import annotations
 
@@ -32,6 +36,15 @@ CONVENTIONS = (
     "matrices [i, j] = force on influenced_dof i from radiating_dof j; generalised force "
     "F_i = int f(x) phi_i(x) dx")
 DIMS2 = ("influenced_dof", "radiating_dof")
+#: the end of a quality gate's message (the fix in our own build) -> the fix of a source
+SOURCE_HINTS = {
+    "; the panels do not resolve": "; the source's solve does not resolve the case's waves: "
+                                   "solve it again with finer panels (or a lid against "
+                                   "irregular frequencies)",
+    "; the BEM data are not consistent": "; the source's A(omega) and B(omega) are not "
+                                         "consistent (Kramers-Kronig): coefficients of one "
+                                         "solve, on a grid reaching higher",
+}
 
 
 def beam_hydrostatics(case, basis) -> np.ndarray:
@@ -95,8 +108,9 @@ def assemble_database(case, basis, *, omega, headings, added_mass, damping, exci
     key_blob : bytes
         What identifies the source (file contents, options) for ``database_key``.
     """
-    from ..hydrodynamics.database import DB_FORMAT
+    from ..hydrodynamics.database import DB_FORMAT, finish_database
     from ..hydrodynamics.irf import add_irf, fitted_added_mass_inf
+    from ..hydrodynamics.quality import DatabaseError
     omega = np.asarray(omega, dtype=float)
     if omega.ndim != 1 or omega.size < 1 or not np.all(np.isfinite(omega) & (omega > 0)):
         raise InteropError("frequencies: need at least one finite frequency > 0 rad/s")
@@ -107,6 +121,8 @@ def assemble_database(case, basis, *, omega, headings, added_mass, damping, exci
                            f"({omega[np.argmin(np.diff(omega))]:.8g} rad/s)")
     names, n = list(basis.names), basis.n_dof
     headings = np.atleast_1d(np.asarray(headings, dtype=float))
+    source = (attrs or {}).get("import_source", "the source")
+    check_headings(case, headings, source)
     nw, nb = omega.size, headings.size
     mats = {"added_mass": added_mass, "radiation_damping": damping}
     vecs = {"excitation_force": excitation, "Froude_Krylov_force": froude_krylov,
@@ -117,13 +133,17 @@ def assemble_database(case, basis, *, omega, headings, added_mass, damping, exci
                      _check(k, np.asarray(v)[order], (nw, nb, n)))
                  for k, v in vecs.items() if v is not None})
     ds = xr.Dataset(data, coords=_coords(case, omega, headings, names))
+    provenance = {"import_added_mass_inf": "from the source" if added_mass_inf is not None
+                  else "fitted to Ogilvie's relation (none in the source)",
+                  "import_hydrostatics": "from the source" if hydrostatics is not None
+                  else "rho g int b phi_i phi_j dx on the case's beam (none in the source)"}
     if hydrostatics is None:
         LOG.warning("no hydrostatics in the source: hydrostatic_stiffness = rho g int b phi_i "
                     "phi_j dx on the beam of case %s", case.name)
         hydrostatics = beam_hydrostatics(case, basis)
     ds["hydrostatic_stiffness"] = (DIMS2, _check("hydrostatic_stiffness", hydrostatics, (n, n)))
-    add_irf(ds, case.irf_dt, case.memory_time)
     if added_mass_inf is None:
+        add_irf(ds, case.irf_dt, case.memory_time)
         LOG.warning("no infinite-frequency added mass in the source: added_mass_inf fitted to "
                     "Ogilvie's relation over %.4g-%.4g rad/s (%d frequencies)", omega[0],
                     omega[-1], nw)
@@ -139,22 +159,37 @@ def assemble_database(case, basis, *, omega, headings, added_mass, damping, exci
         "headings": [float(h) for h in headings], "phase_reference_x": float(case.length / 2),
         "conventions": CONVENTIONS, "capytaine_version": "",
         "creation_time": datetime.now(timezone.utc).isoformat(timespec="seconds")})
+    ds.attrs.update(provenance)
     ds.attrs.update(attrs or {})
-    _ogilvie(ds)
+    try:
+        # the quality gates of a database we build (docs/hydro.md): negative damping in
+        # the wave band refused, damping noise above it caps the IRF, the Ogilvie check,
+        # an A_inf consistent with A(omega) (the source's, else a consistent fallback)
+        # (M + A_inf judged with the structure's mass when the basis is the case's)
+        finish_database(ds, case, basis if ds.attrs.get("basis_source") == "case" else None)
+    except DatabaseError as err:
+        msg = str(err)
+        for cut, hint in SOURCE_HINTS.items():     # the fix is in the source's solver
+            if cut in msg:
+                msg = msg[:msg.index(cut)] + hint
+        raise InteropError(f"imported database {source}: {msg}") from None
+    if not set(names) - {"heave", "pitch"} and case.n_elastic_modes > 0:
+        LOG.warning("imported database %s has rigid dofs only (%s): the Hydro FMU runs on it, "
+                    "but no hydroelastic command of case %s (its structure has %d elastic "
+                    "modes); import the elastic modes as generalised dofs for that", source,
+                    ", ".join(names), case.name, case.n_elastic_modes)
     return ds
 
 
-def _ogilvie(ds) -> None:
-    """Ogilvie check (over the database's usual range, else the whole grid) and the fitted
-    A_inf diagnostic, as ``build_database`` stores them."""
-    from ..hydrodynamics.database import OGILVIE_RANGE
-    from ..hydrodynamics.irf import fitted_added_mass_inf, ogilvie_check
-    omega = ds["omega"].values
-    sel = (omega >= OGILVIE_RANGE[0]) & (omega <= OGILVIE_RANGE[1])
-    rng = OGILVIE_RANGE if sel.any() else (omega[0], omega[-1])
-    ogilvie_check(ds, rng)
-    A_fit = fitted_added_mass_inf(ds, rng)
-    ds["added_mass_inf_ogilvie"] = (DIMS2, A_fit)
-    d = np.abs(np.diag(A_fit) - np.diag(ds["added_mass_inf"].values))
-    ds.attrs["added_mass_inf_ogilvie_rel_diff"] = float(np.max(
-        d / np.maximum(np.abs(np.diag(ds["added_mass_inf"].values)), 1e-300)))
+def check_headings(case, headings, source) -> None:
+    """Every heading of the case must be in the source (a run takes the excitation at the
+    case's heading: no interpolation between headings)."""
+    have = np.atleast_1d(np.asarray(headings, dtype=float))
+    missing = [h for h in case.headings
+               if not np.any(np.abs(np.angle(np.exp(1j * (have - h)))) <= 1e-6)]
+    if missing:
+        raise InteropError(
+            f"imported database {source}: headings {', '.join(f'{math.degrees(h):g}' for h in have)} "
+            f"deg do not include the case's {', '.join(f'{math.degrees(h):g}' for h in missing)} "
+            f"deg (hydro.headings_deg of case {case.name}); allowed: a source solved at every "
+            f"heading of the case")

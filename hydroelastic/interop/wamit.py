@@ -95,19 +95,35 @@ def _mode(v: float, path: Path, ln: int) -> int:
     return int(v)
 
 
+def _put(table: dict, key, value, lines: dict, path: Path, ln: int, what: str) -> None:
+    """table[key] = value, refusing a second entry with another value (a duplicate line:
+    which one is right cannot be told)."""
+    if key in table and table[key] != value:
+        raise InteropError(f"WAMIT file {path.name} line {ln}: a second entry for {what} "
+                           f"(first at line {lines[key]}) with other values; allowed: one "
+                           f"entry per {what.split(' ')[0]} (remove the duplicate)")
+    table[key] = value
+    lines.setdefault(key, ln)
+
+
 def read_1(path) -> tuple[dict, dict]:
-    """``.1`` -> ({period: {(i, j): (Abar, Bbar)}}, {(i, j): Abar at PER = 0})."""
+    """``.1`` -> ({period: {(i, j): (Abar, Bbar)}}, {(i, j): Abar at PER = 0}).
+
+    A second line for the same period and pair with other values is refused
+    (an identical repeat is accepted)."""
     path = Path(path)
-    finite, inf = {}, {}
+    finite, inf, seen = {}, {}, {}
     for ln, v in _numbers(path, (4, 5), "PER I J A [B]"):
         per, i, j = v[0], _mode(v[1], path, ln), _mode(v[2], path, ln)
         if per == 0:
-            inf[(i, j)] = v[3]
+            _put(inf, (i, j), v[3], seen, path, ln,
+                 f"pair I J = {i} {j} at PER = 0 (infinite frequency)")
         elif per > 0:
             if len(v) != 5:
                 raise InteropError(f"WAMIT file {path.name} line {ln}: period {per:g} s needs "
                                    f"'PER I J A B' (5 numbers)")
-            finite.setdefault(per, {})[(i, j)] = (v[3], v[4])
+            _put(finite.setdefault(per, {}), (i, j), (v[3], v[4]),
+                 seen.setdefault(per, {}), path, ln, f"pair I J = {i} {j} at period {per:g} s")
     if not finite:
         raise InteropError(f"WAMIT file {path.name} has no finite period (PER > 0)")
     return finite, inf
@@ -116,9 +132,12 @@ def read_1(path) -> tuple[dict, dict]:
 def read_3(path) -> dict:
     """``.3``-type -> {(period, beta_deg): {i: Re + i Im (nondimensional, WAMIT phase)}}."""
     path = Path(path)
-    out = {}
+    out, seen = {}, {}
     for ln, v in _numbers(path, (7,), "PER BETA I Mod Pha Re Im"):
-        out.setdefault((v[0], v[1]), {})[_mode(v[2], path, ln)] = complex(v[5], v[6])
+        i = _mode(v[2], path, ln)
+        _put(out.setdefault((v[0], v[1]), {}), i, complex(v[5], v[6]),
+             seen.setdefault((v[0], v[1]), {}), path, ln,
+             f"mode {i} at period {v[0]:g} s, heading {v[1]:g} deg")
     if not out:
         raise InteropError(f"WAMIT file {path.name} is empty")
     return out
@@ -127,8 +146,11 @@ def read_3(path) -> dict:
 def read_hst(path) -> dict:
     """``.hst`` -> {(i, j): Cbar}."""
     path = Path(path)
-    return {(_mode(v[0], path, ln), _mode(v[1], path, ln)): v[2]
-            for ln, v in _numbers(path, (3,), "I J C")}
+    out, seen = {}, {}
+    for ln, v in _numbers(path, (3,), "I J C"):
+        i, j = _mode(v[0], path, ln), _mode(v[1], path, ln)
+        _put(out, (i, j), v[2], seen, path, ln, f"pair I J = {i} {j}")
+    return out
 
 
 def _kept_modes(finite: dict, name: str) -> list[int]:
@@ -228,11 +250,12 @@ def _source(files: dict, case, ulen: float) -> dict:
     C = None
     if ".hst" in files:
         hst = read_hst(files[".hst"])
-        missing = [m for m in modes if not any(m in ij for ij in hst)]
+        missing = [m for m in modes if (m, m) not in hst]
         if missing:
-            raise InteropError(f"WAMIT file {files['.hst'].name} has no entry for mode(s) "
-                               f"{', '.join(map(str, missing))} (modes of the .1 file: "
-                               f"{', '.join(map(str, modes))})")
+            raise InteropError(f"WAMIT file {files['.hst'].name} has no diagonal entry "
+                               f"(I = J) for mode(s) {', '.join(map(str, missing))} (modes "
+                               f"of the .1 file: {', '.join(map(str, modes))}); a missing "
+                               f"restoring is not zero: give every diagonal entry")
         rg = case.rho * case.g
         C = _matrix(hst, modes, lambda i, j: rg * ulen ** exponent_c(i, j))
     A_inf = None

@@ -1,0 +1,228 @@
+"""Databases from elsewhere (WAMIT, Capytaine): checked like ours, usable everywhere.
+
+An imported database runs the quality gates of a database we build
+(``finish_database``: negative damping in the wave band, an A_inf consistent
+with A(omega) by Ogilvie's relation), duplicate or missing WAMIT entries are
+refused, the headings must cover the case's, the summary says what is in the
+file; an imported file drives the commands through ``hydro.database`` (or
+``--database``) and a rigid-only file is refused by them with the reason.
+
+The hostile files are edits of the paper_barge database written as WAMIT files
+(``export_wamit``) or as a plain-Capytaine NetCDF file (the same coefficients;
+generalised dof names, so the file's fields are the basis CSV's columns).
+"""
+import logging
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from hydroelastic.interop import InteropError
+
+
+@pytest.fixture(scope="module")
+def case():
+    from hydroelastic.case import resolve
+    return resolve("paper_barge")
+
+
+@pytest.fixture(scope="module")
+def db(case):
+    from hydroelastic.hydrodynamics.database import load_database
+    return load_database(case, "modal", build=False)
+
+
+@pytest.fixture(scope="module")
+def wamit(db, tmp_path_factory):
+    from hydroelastic.interop.basis import write_basis_csv
+    from hydroelastic.interop.wamit import export_wamit
+    d = tmp_path_factory.mktemp("wamit")
+    export_wamit(db, d / "pb")
+    write_basis_csv(d / "pb_basis.csv", db)
+    return d
+
+
+def variant(wamit, tmp_path, edit=None, suffix=".1"):
+    for s in (".1", ".3", ".hst"):
+        shutil.copy(wamit / f"pb{s}", tmp_path / f"pb{s}")
+    if edit is not None:
+        f = tmp_path / f"pb{suffix}"
+        rows = [ln.split() for ln in f.read_text().splitlines()]
+        f.write_text("\n".join(" ".join(r) for r in edit(rows)) + "\n")
+    return tmp_path / "pb"
+
+
+def capytaine_file(db, path, scale_damping=1.0, with_inf=True, dofs=None):
+    """The database's coefficients as plain Capytaine writes them (cpt.export_dataset)."""
+    from hydroelastic.hydrodynamics.database import separate_complex_values
+    keep = list(range(db.sizes["radiating_dof"])) if dofs is None else dofs
+    names = [f"g{i + 1}" for i in keep]
+    d3 = ("omega", "influenced_dof", "radiating_dof")
+    pick = dict(influenced_dof=keep, radiating_dof=keep)
+    om = db["omega"].values
+    A = db["added_mass"].transpose(*d3).isel(**pick).values
+    B = db["radiation_damping"].transpose(*d3).isel(**pick).values * scale_damping
+    X = db["excitation_force"].transpose("omega", "wave_direction", "influenced_dof").isel(
+        influenced_dof=keep).values
+    if with_inf:
+        om = np.append(om, np.inf)
+        A = np.concatenate([A, db["added_mass_inf"].isel(**pick).values[None]])
+        B = np.concatenate([B, np.zeros_like(B[:1])])
+        X = np.concatenate([X, np.full_like(X[:1], np.nan)])
+    ds = xr.Dataset({"added_mass": (d3, A), "radiation_damping": (d3, B),
+                     "excitation_force": (("omega", "wave_direction", "influenced_dof"), X),
+                     "hydrostatic_stiffness": (d3[1:], db["hydrostatic_stiffness"].isel(
+                         **pick).values)},
+                    coords={"omega": om, "radiating_dof": names, "influenced_dof": names,
+                            "wave_direction": db["wave_direction"].values, "rho": 1025.0,
+                            "g": 9.81, "water_depth": np.inf, "forward_speed": 0.0})
+    separate_complex_values(ds).to_netcdf(path)
+    return path
+
+
+# --- the quality gates of our own databases ----------------------------------------------------
+def test_clean_imports_pass_and_keep_the_numbers(case, db, wamit, tmp_path):
+    from hydroelastic.interop.capytaine_import import import_capytaine
+    from hydroelastic.interop.wamit import import_wamit
+    csv = wamit / "pb_basis.csv"
+    for ds in (import_wamit(wamit / "pb", case, csv),
+               import_capytaine(capytaine_file(db, tmp_path / "c.nc"), case, csv)):
+        A = ds["added_mass"].values
+        assert np.max(np.abs(A - db["added_mass"].values)) <= 1e-7 * np.max(np.abs(A))
+        # measured: Ogilvie added-mass error 0.51 %, A_inf of the source (error 1.2 %)
+        assert ds.attrs["ogilvie_error_added_mass"] < 0.01
+        assert ds.attrs["added_mass_inf_source"] == "omega_inf_solve"
+        assert ds.attrs["wave_band_top"] > 0 and "damping_noise" in ds.attrs
+
+
+def test_negative_damping_in_the_wave_band_is_refused(case, wamit, tmp_path):
+    """Before: accepted with exit 0 (the IRF took the negative heave damping in)."""
+    from hydroelastic.interop.wamit import import_wamit
+
+    def negative_heave(rows):
+        for r in rows:
+            if r[1:3] == ["3", "3"] and float(r[0]) > 0:
+                r[4] = repr(-abs(float(r[4])))
+        return rows
+    with pytest.raises(InteropError, match=r"imported database .*pb: radiation damping of heave "
+                                           r"is -.* rad/s, inside the wave band .*negative.*"
+                                           r"solve it again with finer panels"):
+        import_wamit(variant(wamit, tmp_path, negative_heave), case, wamit / "pb_basis.csv")
+
+
+def test_ogilvie_inconsistent_capytaine_file_is_refused(case, db, wamit, tmp_path):
+    """Damping x 3 (A and B of different solves): Ogilvie error 86 % with the file's A_inf,
+    95 % with the fitted one; before: accepted with exit 0."""
+    from hydroelastic.interop.capytaine_import import import_capytaine
+    path = capytaine_file(db, tmp_path / "bad.nc", scale_damping=3.0)
+    with pytest.raises(InteropError, match=r"imported database .*bad.nc: no physical "
+                                           r"infinite-frequency added mass.*Ogilvie error "
+                                           r".*not consistent \(Kramers-Kronig\)"):
+        import_capytaine(path, case, wamit / "pb_basis.csv")
+
+
+def test_inconsistent_a_inf_of_the_source_is_replaced(case, db, wamit, tmp_path, caplog):
+    """An A_inf of the source that disagrees with A(omega) is repaired as ours is (the
+    consistent Ogilvie fit, a warning), not used."""
+    from hydroelastic.interop.wamit import import_wamit
+
+    def a_inf_x3(rows):
+        for r in rows:
+            if float(r[0]) == 0:
+                r[3] = repr(3 * float(r[3]))
+        return rows
+    with caplog.at_level(logging.WARNING):
+        ds = import_wamit(variant(wamit, tmp_path, a_inf_x3), case, wamit / "pb_basis.csv")
+    assert ds.attrs["added_mass_inf_source"] != "omega_inf_solve"
+    assert ds.attrs["added_mass_inf_error"] <= 0.10
+    ref = np.diag(db["added_mass_inf"].values)
+    assert np.allclose(np.diag(ds["added_mass_inf"].values), ref, rtol=0.05)
+    assert "A_inf:" in caplog.text
+
+
+def test_duplicate_wamit_entries_are_refused(case, wamit, tmp_path):
+    """Before: the last duplicate won (a 7e4 x heave added mass at one period)."""
+    from hydroelastic.interop.wamit import import_wamit
+    csv = wamit / "pb_basis.csv"
+
+    def dup_1(rows):
+        r = list([r for r in rows if r[1:3] == ["3", "3"] and float(r[0]) > 0][5])
+        r[3] = repr(7e4 * float(r[3]))
+        return rows + [r]
+    with pytest.raises(InteropError, match=r"pb.1 line \d+: a second entry for pair I J = 3 3 "
+                                           r"at period .* s \(first at line \d+\) with other "
+                                           r"values"):
+        import_wamit(variant(wamit, tmp_path, dup_1), case, csv)
+
+    def dup_3(rows):
+        r = list(rows[10])
+        r[5] = repr(2 * float(r[5]) + 1)
+        return rows + [r]
+    with pytest.raises(InteropError, match=r"pb.3 line \d+: a second entry for mode \d+ at "
+                                           r"period .* heading 180"):
+        import_wamit(variant(wamit, tmp_path, dup_3, ".3"), case, csv)
+
+    def dup_hst(rows):
+        return rows + [["3", "3", "1.0"]]
+    with pytest.raises(InteropError, match=r"pb.hst line \d+: a second entry for pair I J = 3 3"):
+        import_wamit(variant(wamit, tmp_path, dup_hst, ".hst"), case, csv)
+    # an identical repeat (a file written twice) is no ambiguity
+    ds = import_wamit(variant(wamit, tmp_path, lambda rows: rows + rows[:20]), case, csv)
+    assert ds.sizes["radiating_dof"] == 8
+
+
+def test_missing_hst_diagonal_is_refused(case, wamit, tmp_path):
+    """Before: a missing heave restoring became 0 (the off-diagonal 3 5 was there)."""
+    from hydroelastic.interop.wamit import import_wamit
+    with pytest.raises(InteropError, match=r"pb.hst has no diagonal entry \(I = J\) for "
+                                           r"mode\(s\) 3 .*a missing restoring is not zero"):
+        import_wamit(variant(wamit, tmp_path, lambda rows: [r for r in rows
+                                                            if r[:2] != ["3", "3"]], ".hst"),
+                     case, wamit / "pb_basis.csv")
+
+
+def test_headings_must_cover_the_case(case, db, wamit, tmp_path):
+    from hydroelastic.interop.wamit import import_wamit
+
+    def to_150(rows):
+        for r in rows:
+            r[1] = "150.0"
+        return rows
+    with pytest.raises(InteropError, match=r"headings 150 deg do not include the case's 180 "
+                                           r"deg \(hydro.headings_deg of case paper_barge\)"):
+        import_wamit(variant(wamit, tmp_path, to_150, ".3"), case, wamit / "pb_basis.csv")
+
+
+def test_summary_says_what_is_in_the_file(case, db, wamit, tmp_path):
+    """Before: 'None hull panels + None lid panels, panel size nan', a lid line, a
+    Capytaine version of a WAMIT file, 'solve time nan s', '+ omega = inf' without one."""
+    from hydroelastic.hydrodynamics.database import summary
+    from hydroelastic.interop.capytaine_import import import_capytaine
+    from hydroelastic.interop.wamit import import_wamit
+    text = summary(import_wamit(wamit / "pb", case, wamit / "pb_basis.csv"))
+    assert "imported from WAMIT" in text and "mesh: not in the file (solved by WAMIT" in text
+    assert "A_inf from the source, hydrostatics from the source" in text
+    for bad in ("None", "nan", "lid:", "Capytaine", "+ omega = inf", "solve time"):
+        assert bad not in text, (bad, text)
+    text = summary(import_capytaine(capytaine_file(db, tmp_path / "n.nc", with_inf=False), case,
+                                    wamit / "pb_basis.csv"))
+    assert "A_inf fitted to Ogilvie's relation (none in the source)" in text
+    assert "None" not in text and "nan" not in text
+
+
+def test_cli_import_refusal_is_one_line(wamit, tmp_path, capsys):
+    from hydroelastic.cli import main
+
+    def negative_heave(rows):
+        for r in rows:
+            if r[1:3] == ["3", "3"] and float(r[0]) > 0:
+                r[4] = repr(-abs(float(r[4])))
+        return rows
+    p = variant(wamit, tmp_path, negative_heave)
+    code = main(["import-database", "--wamit", str(p), "--case", "paper_barge", "--basis-csv",
+                 str(wamit / "pb_basis.csv"), "--out", str(tmp_path / "x.nc")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith("error: imported database")
+    assert not (tmp_path / "x.nc").exists()
