@@ -1,0 +1,151 @@
+"""Section loads that converge on any beam (issue 21, section 1).
+
+The modal model recovers M(x) and V(x) by force summation (fmus.structure.models.
+free_body_operators): the free body aft of the section under the reconstructed interface
+load, its inertia and its restoring.  Checked here against closed forms (the
+deformation method on a uniform undamped beam, free ends), against the FE model on a
+non-uniform ship of our own (tests/data/feeder: mass table with jumps, EI with kinks), and
+in the time domain through the FMUs.
+"""
+import logging
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hydroelastic import load_case
+from hydroelastic.case import CaseError
+from hydroelastic.dispersion import frequency_from_wavelength
+from hydroelastic.frequency_domain import response
+from hydroelastic.structure import structure_from_case
+
+FEEDER = Path(__file__).parent / "data" / "feeder" / "feeder.toml"
+LAMBDAS = np.linspace(0.5, 2.0, 7)
+
+
+@pytest.fixture(scope="module")
+def feeder():
+    from hydroelastic.hydrodynamics.database import load_database
+    case = load_case(FEEDER)
+    return case, {b: load_database(case, b) for b in ("modal", "stations")}
+
+
+def _omegas(case, lambdas=LAMBDAS):
+    return [frequency_from_wavelength(l * case.length, case.g, case.depth) for l in lambdas]
+
+
+def _A_inf(ds):
+    return np.asarray(ds["added_mass_inf"].transpose("influenced_dof", "radiating_dof").values)
+
+
+def _peak_differences(a, b):
+    """max over sections of | |a| - |b| | / max |b|, per wave (rows)."""
+    a, b = np.abs(a), np.abs(b)
+    return np.max(np.abs(a - b), axis=1) / np.max(b, axis=1)
+
+
+def test_force_summation_is_the_deformation_method_on_an_undamped_uniform_beam(
+        paper_case, shipped_databases):
+    """Exact modes of a uniform beam: (EI W'')'' = omega^2 m W, so summing the forces on the
+    free body gives EI w'' exactly when no damping adds its internal moment."""
+    ds = shipped_databases["modal"]
+    om = _omegas(paper_case, [0.5, 1.0, 2.0])
+    out = {}
+    for method in ("force-summation", "mode-displacement"):
+        st = structure_from_case(paper_case, "modal", added_mass_inf=_A_inf(ds),
+                                 damping_ratio=0.0, section_loads=method)
+        out[method] = response(paper_case, "modal", ds, om, structure_model=st)
+    for q in ("bending_moment", "shear_force"):
+        a, b = out["force-summation"][q].values, out["mode-displacement"][q].values
+        assert np.max(np.abs(a - b)) <= 1e-10 * np.max(np.abs(b)), q
+
+
+@pytest.mark.parametrize("basis", ["modal", "stations"])
+def test_the_free_ends_carry_no_load(feeder, basis):
+    """M and V vanish at the fore end: the reconstructed load has the generalised forces
+    of the interface load, rigid-body rows included (undamped: to round-off)."""
+    case, db = feeder
+    st = structure_from_case(case, "modal", basis, added_mass_inf=_A_inf(db[basis]),
+                             damping_ratio=0.0, x_sections=[case.x_fore, 0.5 * case.length])
+    rng = np.random.default_rng(3)
+    F = rng.normal(size=st.n_dof) * 1e6 + 1j * rng.normal(size=st.n_dof) * 1e6
+    r = st.frequency_response(0.7, F)
+    assert abs(r["V"][0]) <= 1e-9 * abs(r["V"]).max() + 1e-9 * np.abs(F).sum()
+    assert abs(r["M"][0]) <= 1e-9 * np.abs(F).sum() * case.length
+
+
+def test_modal_and_fe_agree_on_a_non_uniform_ship(feeder):
+    """The acceptance of issue 21, section 1: on the feeder (mass jumps, EI kinks, the
+    case's 6 elastic modes, 20 elements) modal and FE differ by < 3 % of the peak VSF and
+    < 2 % of the peak VBM at every output section for lambda/L 0.5-2 (measured: 1.2 % and
+    0.72 %); the mode-displacement recovery misses the VSF by ~50 % (the test can fail)."""
+    case, db = feeder
+    om = _omegas(case)
+    fe = response(case, "fem", db["stations"], om)
+    modal = response(case, "modal", db["modal"], om)
+    vbm = _peak_differences(modal["bending_moment"].values, fe["bending_moment"].values)
+    vsf = _peak_differences(modal["shear_force"].values, fe["shear_force"].values)
+    print(f"\nfeeder modal vs FE, per lambda/L {np.round(LAMBDAS, 2).tolist()}: VBM "
+          f"{np.round(100 * vbm, 2).tolist()} %, VSF {np.round(100 * vsf, 2).tolist()} % of peak")
+    assert np.max(vbm) < 0.02
+    assert np.max(vsf) < 0.03
+    st = structure_from_case(case, "modal", added_mass_inf=_A_inf(db["modal"]),
+                             section_loads="mode-displacement")
+    old = response(case, "modal", db["modal"], om, structure_model=st)
+    assert np.max(_peak_differences(old["shear_force"].values, fe["shear_force"].values)) > 0.2
+
+
+def test_the_modal_stations_basis_agrees_with_the_fe_model(feeder):
+    """The modal structure in the stations basis sees the same nodal loads as the FE model:
+    the part of the load its modes do not see still loads the girder."""
+    case, db = feeder
+    om = _omegas(case, [0.5, 1.0, 2.0])
+    fe = response(case, "fem", db["stations"], om)
+    st = structure_from_case(case, "modal", "stations", added_mass_inf=_A_inf(db["stations"]))
+    modal = response(case, "modal", db["stations"], om, structure_model=st)
+    assert np.max(_peak_differences(modal["shear_force"].values,
+                                    fe["shear_force"].values)) < 0.03
+    assert np.max(_peak_differences(modal["bending_moment"].values,
+                                    fe["bending_moment"].values)) < 0.02
+
+
+def test_the_co_simulation_recovers_the_force_summation_loads(feeder, tmp_path):
+    """Through the built FMUs and the master (the fused output operator, the load held in
+    the state): the modal VSF and VBM agree with their frequency-domain reference."""
+    import hydroelastic
+    case, _ = feeder
+    r = hydroelastic.run(case, "modal", lambda_over_L=1.0)
+    for name in ("M", "V"):
+        td, fd = np.asarray(r.amplitudes[name]), np.asarray(r.reference[name])
+        assert np.max(np.abs(td - fd)) <= 0.01 * np.max(fd), name
+
+
+def test_the_truncation_warning_covers_shear_and_deflection(feeder, caplog):
+    """Too few modes: the warning names the VSF, its estimated error and where it is worst."""
+    import dataclasses
+    from hydroelastic.studies.checks import check_truncation
+    case = dataclasses.replace(feeder[0], n_elastic_modes=1)
+    with caplog.at_level(logging.WARNING, logger="hydroelastic.studies.checks"):
+        worst = check_truncation(case, _omegas(case, [0.5]))
+    assert set(worst) == {"VBM", "VSF", "deflection"}
+    assert worst["VSF"][0] > 0.05
+    text = " ".join(r.getMessage() for r in caplog.records)
+    assert "modal structure's VSF differs" in text and "x/L" in text
+
+
+def test_section_loads_key(tmp_path):
+    text = FEEDER.read_text()
+    ok = tmp_path / "ok.toml"
+    ok.write_text(text.replace("n_elements = 20", 'n_elements = 20\nsection_loads = '
+                                                  '"mode-displacement"'))
+    case = load_case(ok)
+    assert case.section_loads == "mode-displacement"
+    assert case.key() != load_case(FEEDER).key()
+    assert load_case(FEEDER).section_loads == "force-summation"
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("n_elements = 20", 'n_elements = 20\nsection_loads = '
+                                                   '"deformation"'))
+    with pytest.raises(CaseError, match="structure.section_loads .*force-summation"):
+        load_case(bad)
+    with pytest.raises(ValueError, match="FE structure recovers its section loads by force"):
+        structure_from_case(case, "fem", section_loads="mode-displacement")
