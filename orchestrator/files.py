@@ -17,7 +17,10 @@ def atomic_path(path):
 
     The caller writes the temporary path completely (any writer: numpy,
     xarray, matplotlib, zipfile).  On an exception the temporary file is
-    removed and ``path`` is left as it was.
+    removed and ``path`` is left as it was.  A writer that fails with an error of
+    its own (netCDF's "HDF error" on a full disk) is asked of the file system: when a
+    small write in the same folder fails too (:func:`probe_folder`), that
+    :class:`OSError` is raised instead, naming ``path`` (the cause a user can fix).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -25,9 +28,14 @@ def atomic_path(path):
     try:
         yield tmp
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         with contextlib.suppress(OSError):
             tmp.unlink()
+        if isinstance(err, Exception) and not isinstance(err, OSError):
+            try:
+                probe_folder(path.parent)
+            except OSError as fs:
+                raise OSError(fs.errno, fs.strerror, str(path)) from err
         raise
 
 

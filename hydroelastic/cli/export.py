@@ -70,9 +70,59 @@ def find_system(path) -> Path:
                      f"({', '.join(q.name for q in found)}); name one of them")
 
 
+def check_system(p: Path) -> Path:
+    """An exported system whose archives are whole, before libcosim reads it: an ``.ssp``
+    a readable zip holding ``SystemStructure.ssd`` and every FMU it names; an OSP-IS
+    folder holding every FMU its description names, each a readable zip.  A ValueError
+    line naming ``--system``, the file and what to do otherwise."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+    again = "export it again with export-system"
+
+    def sources(name, blob):
+        try:
+            return [el.get("source") for el in ET.fromstring(blob).iter() if el.get("source")]
+        except ET.ParseError as err:
+            raise ValueError(f"--system {str(p)!r}: {name} is not readable XML ({err}); "
+                             f"{again}") from None
+
+    def whole(path, what):
+        try:
+            with zipfile.ZipFile(path) as zf:
+                bad = zf.testzip()
+                names = set(zf.namelist())
+        except (zipfile.BadZipFile, OSError, EOFError) as err:
+            raise ValueError(f"--system {str(p)!r}: {what} is not a whole zip archive "
+                             f"({err}); {again}") from None
+        if bad is not None:
+            raise ValueError(f"--system {str(p)!r}: {what} has a corrupt member {bad}; "
+                             f"{again}")
+        return names
+
+    if p.is_file():
+        names = whole(p, "the SSP package")
+        if "SystemStructure.ssd" not in names:
+            raise ValueError(f"--system {str(p)!r}: the SSP package holds no "
+                             f"SystemStructure.ssd; {again}")
+        with zipfile.ZipFile(p) as zf:
+            wanted = sources("SystemStructure.ssd", zf.read("SystemStructure.ssd"))
+        missing = [s for s in wanted if s not in names]
+        if missing:
+            raise ValueError(f"--system {str(p)!r}: the SSP package lacks "
+                             f"{', '.join(missing)} (named in SystemStructure.ssd); {again}")
+        return p
+    xml = p / OSP_FILE if (p / OSP_FILE).is_file() else p / "SystemStructure.ssd"
+    for s in sources(xml.name, xml.read_bytes()):
+        if not (p / s).is_file():
+            raise ValueError(f"--system {str(p)!r}: {s} (named in {xml.name}) is not in the "
+                             f"folder; {again}")
+        whole(p / s, s)
+    return p
+
+
 def cmd_cosim(args) -> int:
     """Run an exported system in libcosim; optionally compare with the orchestrator."""
-    args.system = str(find_system(args.system))
+    args.system = str(check_system(find_system(args.system)))
     signals = args.signals.split(",") if args.signals else list(COMPARED_SIGNALS)
     r = run_libcosim(args.system, signals, n_steps=args.steps, loader=args.loader)
     n = len(r["time"])

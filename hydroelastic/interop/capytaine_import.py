@@ -76,7 +76,44 @@ def read_capytaine(path) -> xr.Dataset:
         if c in ds.dims and c != "wave_direction":
             raise InteropError(f"Capytaine file {path.name} has several values of {c} (a "
                                f"dimension): select one first, e.g. ds.sel({c}=...)")
-    return ds
+    return _one_body(ds, path.name)
+
+
+#: what belongs to the body, not to a frequency (``xr.concat`` of datasets along omega
+#: gives each of them an omega dimension)
+BODY_VARIABLES = ("hydrostatic_stiffness", "inertia_matrix", "center_of_buoyancy",
+                  "center_of_mass", "rotation_center", "draught", "disp_mass")
+
+
+def _one_body(ds: xr.Dataset, name: str) -> xr.Dataset:
+    """A dataset assembled with ``xr.concat`` along omega made one again: the body's
+    variables taken once (refused when they differ between the parts: two bodies), a
+    frequency solved in two parts (the omega = inf rows of each) kept once (refused when
+    its coefficients differ), the frequencies sorted."""
+    for v in BODY_VARIABLES:
+        if v in ds.variables and "omega" in ds[v].dims:
+            vals = ds[v].transpose("omega", ...).values
+            if not np.allclose(vals, vals[:1], rtol=1e-9, atol=0, equal_nan=True):
+                raise InteropError(f"Capytaine file {name}: {v} differs between its "
+                                   f"frequencies (datasets of different bodies joined with "
+                                   f"xr.concat?): one body and loading condition per file")
+            ds = ds.assign({v: ds[v].isel(omega=0, drop=True)}) if v in ds.data_vars \
+                else ds.assign_coords({v: ds[v].isel(omega=0, drop=True)})
+    omega = np.asarray(ds["omega"].values, dtype=float)
+    _, first = np.unique(omega, return_index=True)
+    if first.size < omega.size:
+        for w in np.unique(omega[np.isin(np.arange(omega.size), first, invert=True)]):
+            rows = np.flatnonzero(omega == w)
+            for v in ("added_mass", "radiation_damping"):
+                vals = ds[v].transpose("omega", ...).values[rows]
+                if not np.allclose(vals, vals[:1], rtol=1e-9, atol=0, equal_nan=True):
+                    raise InteropError(f"Capytaine file {name}: omega = {w:g} rad/s appears "
+                                       f"{rows.size} times with different {v}: keep one "
+                                       f"solve per frequency")
+        LOG.info("Capytaine file %s: %d repeated frequencies kept once (parts joined with "
+                 "xr.concat)", name, omega.size - first.size)
+        ds = ds.isel(omega=np.sort(first))
+    return ds.sortby("omega")
 
 
 def _scalar(ds, name, default):
@@ -218,6 +255,16 @@ def import_capytaine(path, case, basis_csv, *, origin_x: float | None = None):
     if not math.isfinite(x_o):
         raise InteropError(f"origin x = {origin_x!r}; allowed: a finite x (m, case frame)")
     ds = read_capytaine(path)
+    try:
+        return _import(ds, path, case, basis_csv, x_o)
+    except (TypeError, IndexError, KeyError) as err:     # a layout not foreseen: one line
+        raise InteropError(f"Capytaine file {path.name} has a layout this import does not "
+                           f"read ({type(err).__name__}: {err}): write it with "
+                           f"cpt.export_dataset from one cpt.assemble_dataset") from None
+
+
+def _import(ds, path: Path, case, basis_csv, x_o: float):
+    """The conversion of :func:`import_capytaine` on the file's dataset ``ds``."""
     scale, rho_file = _check_water(ds, case, path.name)
     _check_origin(ds, case, x_o, path.name)
     kept, rigid_names = _dofs(ds, path.name)
