@@ -77,7 +77,7 @@ KEYS = {
     "structure": ("n_elastic_modes", "n_elements", "damping_ratio",
                   "output_sections_x_over_L", "output_sections_x", "section_loads"),
     "hydro": ("headings_deg", "omega_min", "omega_max", "n_omega", "panel_size",
-              "memory_time", "irf_dt", "lid", "froude_krylov"),
+              "memory_time", "irf_dt", "lid", "froude_krylov", "database"),
     "waves": ("lambda_over_L", "amplitude"),
     "loads": ("section_modulus_m3", "scf", "deflection"),
 }
@@ -131,6 +131,7 @@ class Case:
     lid: object = "auto"          # hydro.lid: "auto", True or False (hydrodynamics.mesh)
     froude_krylov: str = "linear"  # hydro.froude_krylov: "linear" or "nonlinear" (Hydro FMU)
     section_loads: str = "force-summation"  # structure.section_loads (the modal model)
+    database: str | None = None   # hydro.database: a database file (hydroelastic.interop.use)
 
     @property
     def beam_length(self) -> float:
@@ -147,6 +148,10 @@ class Case:
             d.pop("froude_krylov")
         if d.get("section_loads") == "force-summation":   # the default (the FMUs' code hash
             d.pop("section_loads")                      # tells the modal FMUs before it)
+        if self.database is None:                # the default: keys as before it
+            d.pop("database")
+        else:                    # the file's content, not where it is
+            d["database"] = hashlib.sha256(Path(self.database).read_bytes()).hexdigest()
         # [loads] (section moduli, SCF, deflection kind) is post-processing: not in the key
         d["extra"] = {k: v for k, v in d["extra"].items() if k != "loads"}
         if self.mesh_file:       # the mesh's content, not where the case is installed
@@ -279,6 +284,7 @@ def from_dict(data: dict, base_dir: Path = CASES_DIR, source: str = "") -> Case:
     case = Case(name=name, description=desc, **hull, **_environment(t["environment"]),
                 **mass, bending_stiffness=EI, **structure,
                 **_hydro(t["hydro"], hull), **_waves(t["waves"]), source=source,
+                database=_database(t["hydro"], base_dir),
                 extra={"loads": _loads(data["loads"], len(structure["x_sections"]))}
                 if "loads" in data else {})
     check_case(case)
@@ -417,6 +423,19 @@ def _structure(t: dict, hull: dict) -> dict:
                 x_sections=tuple(sorted(set(xs))),
                 section_loads=string(t, "section_loads", "structure", "force-summation",
                                      choices=SECTION_LOADS))
+
+
+def _database(t: dict, base_dir) -> str | None:
+    """hydro.database: a database file, relative to the case file's folder."""
+    if t.get("database") is None:
+        return None
+    value = string(t, "database", "hydro")
+    path = (Path(base_dir) / Path(value).expanduser()).resolve()
+    if not path.is_file():
+        raise CaseError(f"hydro.database = {value!r}: {str(path)!r} does not exist (a path "
+                        f"relative to the case file's folder, of a database file written by "
+                        f"import-database)")
+    return str(path)
 
 
 def _hydro(t: dict, hull: dict) -> dict:

@@ -226,3 +226,113 @@ def test_cli_import_refusal_is_one_line(wamit, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and err[0].startswith("error: imported database")
     assert not (tmp_path / "x.nc").exists()
+
+
+# --- an imported database drives the commands -------------------------------------------------
+@pytest.fixture(scope="module")
+def my_case(case, wamit, tmp_path_factory):
+    """A case file of our own (the paper barge renamed) with hydro.database = the import."""
+    from hydroelastic.hydrodynamics.database import save_database
+    from hydroelastic.interop.wamit import import_wamit
+    d = tmp_path_factory.mktemp("my_case")
+    save_database(import_wamit(wamit / "pb", case, wamit / "pb_basis.csv"), d / "pb.nc")
+    text = Path(case.source).read_text().replace('name = "paper_barge"', 'name = "my_barge"')
+    (d / "my.toml").write_text(text.replace("[hydro]\n", '[hydro]\ndatabase = "pb.nc"\n'))
+    return d
+
+
+def _csv(path):
+    import csv
+    with open(path) as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_case_key_hydro_database_drives_reference_and_run(my_case, tmp_path, capsys):
+    from hydroelastic.case import resolve
+    from hydroelastic.cli import main
+    from hydroelastic.hydrodynamics.database import load_database
+    mine = resolve(my_case / "my.toml")
+    assert mine.database == str((my_case / "pb.nc").resolve())
+    assert load_database(mine, "modal").attrs["import_format"] == "WAMIT"
+    assert mine.key() != resolve("paper_barge").key()
+    for c, out in ((str(my_case / "my.toml"), "a"), ("paper_barge", "b")):
+        assert main(["reference", "--case", c, "--structure", "modal", "--lambda-over-L",
+                     "0.5,1,2", "--out", str(tmp_path / out)]) == 0
+    a, b = _csv(tmp_path / "a" / "reference.csv"), _csv(tmp_path / "b" / "reference.csv")
+    assert len(a) == len(b) == 3
+    worst = 0.0
+    for ra, rb in zip(a, b):
+        for k, v in rb.items():
+            try:
+                x, y = float(ra[k]), float(v)
+            except ValueError:
+                continue
+            worst = max(worst, abs(x - y) / max(abs(y), 1e-12))
+    print(f"\nreference on the imported database vs the built one: max rel {worst:.2e}")
+    assert worst <= 1e-6          # the WAMIT round trip (%.8E) and the CSV's digits
+    # run: --database on the built-in case gives the run of the case file
+    for args, out in ((["--case", "paper_barge", "--database", str(my_case / "pb.nc")], "r1"),
+                      (["--case", "paper_barge"], "r2")):
+        assert main(["run", *args, "--structure", "modal", "--lambda-over-L", "1",
+                     "--out", str(tmp_path / out)]) == 0
+    r1, r2 = _csv(tmp_path / "r1" / "amplitudes.csv"), _csv(tmp_path / "r2" / "amplitudes.csv")
+    num = [k for k in r2[0] if k not in ("structure", "quantity", "x [m]", "x")]
+    diff = max(abs(float(p[k]) - float(q[k])) / max(abs(float(q[k])), 1e-30)
+               for p, q in zip(r1, r2) for k in num if q[k] not in ("", "nan"))
+    print(f"run on the imported database vs the built one: max rel {diff:.2e}")
+    assert diff <= 1e-6
+
+
+def test_export_system_takes_the_database(my_case, tmp_path):
+    from hydroelastic.cli import main
+    assert main(["export-system", "--case", "paper_barge", "--database", str(my_case / "pb.nc"),
+                 "--structure", "modal", "--format", "ssp", "--t-end", "5",
+                 "--out", str(tmp_path)]) == 0
+    assert len(list(tmp_path.glob("*.ssp"))) == 1
+
+
+def test_databases_that_do_not_fit_the_case_are_refused(case, db, my_case, wamit, tmp_path,
+                                                        capsys):
+    from hydroelastic.case import CaseError, resolve
+    from hydroelastic.cli import main
+    from hydroelastic.hydrodynamics.database import load_database, save_database
+    from hydroelastic.hydrodynamics.quality import DatabaseError
+    from hydroelastic.interop.capytaine_import import import_capytaine
+    from hydroelastic.interop.use import with_database
+    # rigid only (heave and pitch of a plain Capytaine solve): no elastic dofs
+    with (tmp_path / "rigid.csv").open("w") as fh:
+        fh.write("x [m],heave,pitch\n")
+        for x in np.linspace(0, case.length, 11):
+            fh.write(f"{float(x)!r},1.0,{float(x) - case.length / 2!r}\n")
+    rigid = import_capytaine(capytaine_file(db, tmp_path / "r.nc", dofs=[0, 1]), case,
+                             tmp_path / "rigid.csv")
+    save_database(rigid, tmp_path / "rigid.nc")
+    with pytest.raises(DatabaseError, match=r"database rigid.nc does not hold the modal basis "
+                                            r"of case paper_barge \(heave, pitch, elastic_1.*"
+                                            r"rigid dofs only \(heave, pitch\): import the "
+                                            r"elastic modes as generalised dofs"):
+        load_database(with_database(case, tmp_path / "rigid.nc"), "modal")
+    # a modal database for the FEM structure
+    with pytest.raises(DatabaseError, match=r"database pb.nc has a modal interface basis; the "
+                                            r"fem structure exchanges a stations one"):
+        load_database(resolve(my_case / "my.toml"), "stations")
+    # another water
+    text = (my_case / "my.toml").read_text().replace("rho = 1025.0", "rho = 1000.0")
+    (my_case / "fresh.toml").write_text(text)
+    with pytest.raises(DatabaseError, match=r"database pb.nc was made with rho = 1025, case "
+                                            r"my_barge has rho = 1000"):
+        load_database(resolve(my_case / "fresh.toml"), "modal")
+    # a file that is not there: the case key and the option, one line, exit 2
+    (tmp_path / "gone.toml").write_text(text.replace('database = "pb.nc"',
+                                                     'database = "gone.nc"'))
+    with pytest.raises(CaseError, match=r"hydro.database = 'gone.nc': .*gone.nc' does not "
+                                        r"exist \(a path relative to the case file's folder"):
+        resolve(tmp_path / "gone.toml")
+    capsys.readouterr()
+    code = main(["rao", "--database", str(tmp_path / "none.nc"), "--structure", "modal",
+                 "--out", str(tmp_path / "rao")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and err == [f"error: --database {str(tmp_path / 'none.nc')!r} does not "
+                                 f"exist (a database file written by import-database or "
+                                 f"database)"]
+

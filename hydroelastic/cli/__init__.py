@@ -27,6 +27,9 @@ COMMAND_MODULES = ("hydroelastic.cli.case", "hydroelastic.cli.runs", "hydroelast
                    "hydroelastic.cli.loads", "hydroelastic.cli.interop")
 
 
+#: the commands that take ``--database FILE`` (hydroelastic.interop.use)
+DATABASE_COMMANDS = ("run", "rao", "reference", "sea-states", "long-term", "fatigue", "build",
+                     "export-system")
 #: help of the options that many commands share (by argparse dest)
 SHARED_HELP = {
     "structure": "structure model: modal (analytic modes, Duhamel), fem (Hermite FE, "
@@ -123,6 +126,12 @@ def make_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
+    for name in DATABASE_COMMANDS:
+        parser = sub.choices.get(name)
+        if parser is not None and not any(a.dest == "database" for a in parser._actions):
+            parser.add_argument("--database", metavar="FILE", default=None,
+                                help="database file to use instead of the case's (one written "
+                                     "by import-database; as the case key hydro.database)")
     for name, parser in sub.choices.items():
         _finish_subparser(name, parser)
     return p
@@ -171,6 +180,9 @@ def main(argv=None) -> int:
         echo.addFilter(quiet_echo)
     try:
         with interrupt.handled():
+            if getattr(args, "database", None) and args.command in DATABASE_COMMANDS:
+                from ..interop.use import with_database
+                args.case = with_database(args.case, args.database)
             return args.func(args)
     except KeyboardInterrupt as err:
         term = isinstance(err, interrupt.Terminated)

@@ -496,7 +496,9 @@ def _add_basis(ds: xr.Dataset, basis) -> None:
 
 def load_database(case, basis_kind: str, *, cache_dir=None, build: bool = True,
                   progress: bool = True, coarse: bool = False) -> xr.Dataset:
-    """The database of a case and basis: shipped, cached, or built (then cached).
+    """The database of a case and basis: the case's database file (``hydro.database``,
+    :func:`hydroelastic.interop.use.database_for_case`), else shipped, cached, or built
+    (then cached).
 
     Parameters
     ----------
@@ -514,6 +516,9 @@ def load_database(case, basis_kind: str, *, cache_dir=None, build: bool = True,
     from ..case import resolve
     from ..structure import basis_from_case
     case = resolve(case)
+    if getattr(case, "database", None):     # hydro.database / --database: that file
+        from ..interop.use import database_for_case
+        return database_for_case(case, basis_kind)
     basis = basis_from_case(case, basis_kind)
     key = database_key(case, basis, coarse=coarse)
     candidates = [shipped_path(case.name, basis_kind)]

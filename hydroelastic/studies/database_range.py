@@ -25,6 +25,9 @@ def database_range(case, basis_kind: str, coarse: bool = False) -> tuple[float, 
                                           shipped_path)
     from ..hydrodynamics.storage import _attrs_of, _engine
     from ..structure import basis_from_case
+    if getattr(case, "database", None):     # hydro.database / --database: that file's grid
+        from ..interop.use import frequency_range
+        return frequency_range(case)
     key = database_key(case, basis_from_case(case, basis_kind), coarse=coarse)
     for path in (shipped_path(case.name, basis_kind),
                  default_cache_dir() / f"{case.name}_{basis_kind}_{key}.nc"):
