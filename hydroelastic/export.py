@@ -18,6 +18,15 @@ hold) and carry the scheme Jacobi/hold in their master annotation; the
 comparisons are against the orchestrator's own Jacobi/hold run of the same
 exported system.
 
+The run's parameters (the Hydro FMU's wave frequency, amplitude, ramp and radiation
+model, the structure's ``force_interpolation``) are baked into the exported FMU
+copies as their own start values (:func:`bake_parameters`: the modelDescription's
+``start`` and ``resources/config.json`` ``start_values``, which the FMU reads), so
+that a host that applies no parameter binding (``fmpy.ssp.simulate_ssp``) runs the
+exported run; the SSD's ParameterBindings and the OSP-IS InitialValues hold the
+same values.  The default step is T/100 (:data:`EXPORT_STEPS_PER_PERIOD`): what
+a plain Jacobi/hold master needs for the accuracy the docs state.
+
 The step is rounded to a multiple of 2**-9 s, so that libcosim's nanosecond
 clock and the other masters' doubles give the FMUs bit-identical times and
 steps: see :func:`orchestrator.export.libcosim_step`.

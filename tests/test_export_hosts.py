@@ -168,3 +168,24 @@ def test_default_export_run_is_accurate(build_dir):
         assert eM <= 0.015 and eV <= 0.015, (lol, eM, eV)
     T = 2 * math.pi / case.wave_frequency(2.0)
     assert _errors(case, 2.0, T / 50, build_dir)[1] > 0.05
+
+
+def test_bake_arrays_reals_and_booleans(exported, tmp_path):
+    """An array element (the rest of the array keeps its start), a Real and a Boolean
+    parameter baked into a structure FMU: plain fmpy.simulate_fmu sees them."""
+    import copy
+
+    import fmpy
+    s = copy.deepcopy(exported["system"])
+    s.component("structure").parameters.update(
+        {"q_start[3]": 0.01, "damping_ratio": 0.02, "hydrostatics_on_structure": False})
+    fmu = str(X.bake_parameters(s, tmp_path).component("structure").fmu_path)
+    starts = {v.name: v.start for v in fmpy.read_model_description(fmu).modelVariables}
+    assert (starts["q_start[3]"], starts["q_start[2]"], starts["damping_ratio"],
+            starts["hydrostatics_on_structure"]) == ("0.01", "0", "0.02", "false")
+    r = fmpy.simulate_fmu(fmu, stop_time=0.2, step_size=0.1,
+                          output=["q_start[3]", "q_start[2]", "damping_ratio", "q[3]",
+                                  "hydrostatics_on_structure"])
+    assert r["q_start[3]"][0] == 0.01 and r["q_start[2]"][0] == 0.0
+    assert r["damping_ratio"][0] == 0.02 and not r["hydrostatics_on_structure"][0]
+    assert r["q[3]"][0] == pytest.approx(0.01)
