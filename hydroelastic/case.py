@@ -229,19 +229,21 @@ def resolve(case: str | Path | Case | None) -> Case:
     return from_dict(data, base_dir=path.parent, source=str(path))
 
 
-def make_table(x, value, kind="linear", name="table", positive=True, scale_x=1.0) -> Table:
-    """Build and check a :class:`Table` (strictly increasing x, finite values)."""
+def make_table(x, value, kind="linear", name="table", positive=True, scale_x=1.0,
+               value_key: str = "value") -> Table:
+    """Build and check a :class:`Table` (strictly increasing x, finite values); messages
+    name ``<name>.x`` and ``<name>.<value_key>`` (the keys the case file has)."""
     if kind not in ("linear", "step"):
         raise CaseError(f"{name}.kind = {show(kind)}; allowed: 'linear', 'step'")
     try:
         x = np.asarray(x, dtype=float) * scale_x
         v = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise CaseError(f"{name}: x = {show(x)} and value = {show(value)} must be lists of "
-                        f"numbers") from None
+        raise CaseError(f"{name}: x = {show(x)} and {value_key} = {show(value)} must be "
+                        f"lists of numbers") from None
     if x.ndim != 1 or len(x) < 2 or v.ndim != 1:
         raise CaseError(f"{name}.x needs at least 2 points, got {show(x.tolist())}")
-    for what, arr in (("x", x), ("value", v)):
+    for what, arr in (("x", x), (value_key, v)):
         if not np.all(np.isfinite(arr)):
             i = int(np.nonzero(~np.isfinite(arr))[0][0])
             raise CaseError(f"{name}.{what}[{i}] = {arr[i]} must be finite (no NaN or inf)")
@@ -257,7 +259,7 @@ def make_table(x, value, kind="linear", name="table", positive=True, scale_x=1.0
                         f"got {len(v)}")
     if positive and np.any(v <= 0):
         i = int(np.nonzero(v <= 0)[0][0])
-        raise CaseError(f"{name}.value[{i}] = {v[i]} must be > 0")
+        raise CaseError(f"{name}.{value_key}[{i}] = {v[i]} must be > 0")
     return Table(tuple(x.tolist()), tuple(v.tolist()), kind)
 
 
@@ -321,7 +323,33 @@ def _hull(t: dict, base_dir) -> dict:
     x_fore = number(t, "x_fore", "hull", unit=" in m, mesh frame") * scale
     if not x_fore > x_aft:
         raise CaseError(f"hull.x_fore = {x_fore} must be greater than hull.x_aft = {x_aft}")
+    _check_beam_ends(x_aft / scale, x_fore / scale, scale, length)
     return dict(out, x_aft=x_aft, x_fore=x_fore, mesh_file=str(path), mesh_format=fmt)
+
+
+#: the beam (x_fore - x_aft, scaled) may be this many times hull.length, at least / most
+BEAM_OVER_LENGTH = (0.5, 2.0)
+
+
+def _check_beam_ends(x_aft: float, x_fore: float, scale: float, length: float) -> None:
+    """hull.x_aft and hull.x_fore (mesh frame) x hull.scale against hull.length: ends given
+    at full scale on a model-scale (or millimetre) mesh are named as such, before they
+    show up as output sections outside the hull or as a trim."""
+    beam = (x_fore - x_aft) * scale
+    lo, hi = BEAM_OVER_LENGTH
+    if lo <= beam / length <= hi:
+        return
+    hint = ""
+    if scale != 1 and lo <= beam / scale / length <= hi:       # ends given at full scale
+        off = [(k, v) for k, v in (("x_aft", x_aft), ("x_fore", x_fore)) if v != 0 and (
+            beam < lo * length or abs(v * scale) > hi * length)]
+        hint = (" (full-scale metres? they are in the mesh's frame and units, before "
+                "hull.scale: " + ", ".join(f"{k} = {v / scale:.6g}" for k, v in off) + "?)"
+                ) if off else ""
+    raise CaseError(f"hull.x_aft = {x_aft:g}, hull.x_fore = {x_fore:g} x hull.scale = "
+                    f"{scale:g} give a {beam:.6g} m beam for hull.length = {length:g} m"
+                    f"{hint}; allowed: (x_fore - x_aft) x hull.scale {lo:g} to {hi:g} x "
+                    f"hull.length")
 
 
 def _environment(t: dict) -> dict:
@@ -355,7 +383,7 @@ def _mass(t: dict, given: bool, base_dir, hull: dict) -> tuple[dict, dict]:
         v = number_list(t.get("per_length"), "mass.per_length", example="[1.2e5, 1.2e5]",
                         max_len=MAX_TABLE_POINTS, reason="table points")
         mass = make_table(np.asarray(x, float), v, "step" if kind == "step" else "linear",
-                          name="mass", scale_x=scale)
+                          name="mass", scale_x=scale, value_key="per_length")
     return dict(mass=mass, mass_balance=balance), options
 
 

@@ -124,3 +124,96 @@ def response(case, structure: str, database: xr.Dataset, omegas, *, heading=math
                    heading=heading, radiation=radiation, memory_time=memory_time,
                    convention="complex amplitudes, exp(-i omega t), wave crest at midship"))
     return ds
+
+
+#: the convention of every complex amplitude the API returns (docs/conventions.md section 2)
+API_CONVENTION = ("y(t) = Re(Y exp(+i omega t)) = |Y| cos(omega t + phase), phase = arg Y, "
+                  "eta_midship = A cos(omega t)")
+
+
+def reference_dataset(case, structure: str, database: xr.Dataset, omegas, *,
+                      x_deflection=None, amplitude=None, **options) -> xr.Dataset:
+    """The frequency-domain reference as an engineer plots it (``hydroelastic.reference``).
+
+    The solve of :func:`response` (exp(-i omega t) internally) turned into the API's and
+    the files' convention (docs/conventions.md section 2): Y = conj(X), so that
+    y(t) = Re(Y e^{+i omega t}) = |Y| cos(omega t + phase) with phase = arg Y, the
+    ``*_phase`` columns of every file (positive leads the crest at midship).
+
+    Parameters
+    ----------
+    case, structure, database
+        As :func:`response`.
+    omegas : sequence of float
+        Wave frequencies (rad/s), any order; the Dataset holds them ascending.
+    x_deflection : sequence of float, optional
+        Points (m) of the deflection besides the output sections
+        (:func:`hydroelastic.results.deflection_points`); the deflection may be asked at
+        any number of points (a matrix product per frequency).
+    amplitude : float, optional
+        Wave amplitude A (m), default the case's.
+
+    Returns
+    -------
+    xarray.Dataset
+        Coordinates ``omega`` (rad/s, ascending), ``lambda_over_L`` (on omega), ``dof``
+        (the interface dofs' names), ``x`` (m, output sections), ``x_over_L``,
+        ``x_deflection`` (m); complex ``heave`` (m), ``pitch`` (rad), ``w`` (omega, dof),
+        ``bending_moment`` (N m), ``shear_force`` (N) on x, ``deflection`` (m, total:
+        rigid motion included) and ``elastic_deflection`` (m, the girder's: minus the
+        rigid line, :mod:`hydroelastic.loads.deflection`) on x_deflection, each with
+        ``<name>_amplitude`` and ``<name>_phase`` (degree).
+    """
+    from .case import basis_of
+    from .loads.deflection import girder_deflection
+    from .results import deflection, deflection_points, provenance
+    case = resolve(case)
+    omegas = np.sort(np.atleast_1d(np.asarray(omegas, dtype=float)))
+    fd = response(case, structure, database, omegas, amplitude=amplitude, **options)
+    basis = database.attrs.get("basis_kind") or basis_of(structure)
+    xw = np.asarray(deflection_points(case) if x_deflection is None else
+                    deflection_points(case, x_deflection), float)
+    W = np.conj(fd["w"].values)
+    total = deflection(W, case, basis, xw)
+    heave, pitch = np.conj(fd["heave"].values), np.conj(fd["pitch"].values)
+    elastic = girder_deflection(total, heave, pitch, case, "elastic", xw)
+    xs = np.asarray(case.x_sections, float)
+    names = [str(d) for d in database["radiating_dof"].values] \
+        if "radiating_dof" in database else [f"dof_{i + 1}" for i in range(W.shape[1])]
+    values = {
+        "heave": ("omega", heave, "m", "heave at the centre of gravity (up +)"),
+        "pitch": ("omega", pitch, "rad", "pitch (bow up +)"),
+        "bending_moment": (("omega", "x"), np.conj(fd["bending_moment"].values), "N m",
+                           "vertical bending moment (sagging positive)"),
+        "shear_force": (("omega", "x"), np.conj(fd["shear_force"].values), "N",
+                        "vertical shear force"),
+        "deflection": (("omega", "x_deflection"), total, "m",
+                       "total deflection of the beam axis (rigid motion included, up +)"),
+        "elastic_deflection": (("omega", "x_deflection"), elastic, "m",
+                               "elastic (girder) deflection: total minus the rigid line "
+                               "heave + pitch (x - x_G)"),
+    }
+    data = {"w": (("omega", "dof"), W, dict(units="1", long_name="complex amplitudes of the "
+                                                                  "interface dofs (m, rad, m...)"))}
+    for name, (dims, v, units, long) in values.items():
+        data[name] = (dims, v, dict(units=units, long_name=f"complex amplitude of the {long}"))
+        data[f"{name}_amplitude"] = (dims, np.abs(v), dict(units=units, long_name=long))
+        data[f"{name}_phase"] = (dims, np.degrees(np.angle(v)), dict(
+            units="degree", long_name=f"phase of the {long.split(' (')[0]} relative to the "
+                                      f"wave crest at midship"))
+    out = xr.Dataset(data, coords={
+        "omega": ("omega", omegas, dict(units="rad/s", long_name="wave frequency")),
+        "lambda_over_L": ("omega", np.round(fd["lambda_over_L"].values, 12),
+                          dict(units="1", long_name="wave length / L")),
+        "dof": ("dof", names, dict(long_name="interface dof")),
+        "x": ("x", xs, dict(units="m", long_name="x of the output section")),
+        "x_over_L": ("x", np.round(xs / case.length, 9), dict(units="1")),
+        "x_deflection": ("x_deflection", xw, dict(units="m", long_name="x of the deflection")),
+        "x_deflection_over_L": ("x_deflection", np.round(xw / case.length, 9),
+                                dict(units="1"))})
+    out.attrs.update(provenance(case))
+    out.attrs.update(title=f"{case.name}: frequency-domain reference ({structure} structure)",
+                     structure=structure, wave_amplitude=float(fd.attrs["wave_amplitude"]),
+                     heading=float(fd.attrs["heading"]), radiation=fd.attrs["radiation"],
+                     convention=API_CONVENTION)
+    return out

@@ -17,8 +17,10 @@ regular-wave run into
   FMUs' SHA-256, the scheme, the step, the database key.
 
 Phases (docs/conventions.md section 2): a response y(t) = |y| cos(omega t + phase) with
-the wave elevation at midship eta = A cos(omega t); phase > 0 leads the crest.  A complex
-amplitude X of the exp(-i omega t) convention has phase = -arg(X).
+the wave elevation at midship eta = A cos(omega t); phase > 0 leads the crest.  The API's
+complex amplitudes are Y = |y| e^{i phase} (y = Re(Y e^{+i omega t})); the solver's
+internal exp(-i omega t) amplitude X (:func:`hydroelastic.frequency_domain.response`) has
+phase = -arg(X) (:func:`phase_deg`).
 
 CSV convention: one header row, each column ``name [unit]``; a quantity at a section is
 ``name@x=143.3m [unit]`` (x in m, printed with up to 10 significant digits).
@@ -162,7 +164,8 @@ def provenance(case, prepared=None, system=None) -> dict:
     attrs = dict(Conventions="CF-1.8", source=f"hydroelastic {__version__}",
                  institution="hydroelastic toolkit", case_name=case.name,
                  case_key=case.key(), case_file=str(case.source), case_file_text=text,
-                 phase_convention="y = |y| cos(omega t + phase), eta_midship = A cos(omega t)",
+                 phase_convention="y = |y| cos(omega t + phase) = Re(Y exp(+i omega t)), "
+                                  "phase = arg Y, eta_midship = A cos(omega t)",
                  x_convention="x from the aft end (or the AP) to the bow, z up")
     if prepared is not None:
         attrs.update(structure=prepared.structure, basis=prepared.basis,
@@ -371,8 +374,9 @@ def rao_dataset(case, rows, prepared=None) -> xr.Dataset:
             data[f"{name}_phase{suffix}"] = (("structure", "lambda_over_L", dim), P, dict(
                 units="degree", long_name=f"{long} phase relative to the wave crest at "
                                           f"midship ({src})"))
-    xs = np.asarray(case.x_sections, float)
     omega = [case.wave_frequency(l) for l in lols]
+    _add_rigid_raos(data, case, rows, structures, lols, omega)
+    xs = np.asarray(case.x_sections, float)
     out = xr.Dataset(data, coords={
         "structure": ("structure", structures),
         "lambda_over_L": ("lambda_over_L", lols, dict(units="1", long_name="wave length / L")),
@@ -387,10 +391,41 @@ def rao_dataset(case, rows, prepared=None) -> xr.Dataset:
     out.attrs.update(provenance(case))
     out.attrs.update(title=f"{case.name}: response amplitude operators",
                      normalisation="VBM / (rho g A L^2 B), VSF / (rho g A L B), w / A, "
-                                   "with A the wave amplitude, L and B the hull's",
+                                   "heave / A, pitch / (A k), with A the wave amplitude, k "
+                                   "its wave number, L and B the hull's",
                      rho=case.rho, g=case.g, wave_amplitude=case.wave_amplitude,
                      length=case.length, breadth=case.breadth)
     return out
+
+
+#: the rigid-body RAOs of rao.nc: row key -> (long name, normalisation)
+RIGID_RAOS = {"heave": ("heave RAO", "heave / A"), "pitch": ("pitch RAO", "pitch / (A k)")}
+
+
+def _add_rigid_raos(data, case, rows, structures, lols, omega) -> None:
+    """``heave_rao``, ``pitch_rao`` (structure, lambda_over_L) and their phases, co-simulation
+    and ``_fd`` (docs/conventions.md section 6: heave / A, pitch / (A k))."""
+    n_s, n_l = len(structures), len(lols)
+    A = case.wave_amplitude
+    scale = {"heave": np.full(n_l, A),
+             "pitch": np.array([A * case.wave_number(om) for om in omega])}
+    for key, (long, norm) in RIGID_RAOS.items():
+        for suffix, amp_key, ph_key in (("", "amplitudes", "phases"),
+                                        ("_fd", "reference", "reference_phases")):
+            R = np.full((n_s, n_l), np.nan)
+            P = np.full((n_s, n_l), np.nan)
+            for r in rows:
+                if key not in r.get(amp_key, {}):
+                    continue
+                i, k = structures.index(r["structure"]), lols.index(float(r["lambda_over_L"]))
+                R[i, k] = float(np.ravel(r[amp_key][key])[0]) / scale[key][k]
+                P[i, k] = float(np.ravel(r.get(ph_key, {}).get(key, [np.nan]))[0])
+            src = "co-simulation" if not suffix else "frequency-domain reference"
+            data[f"{key}_rao{suffix}"] = (("structure", "lambda_over_L"), R, dict(
+                units="1", long_name=f"{long} ({src})", normalisation=norm))
+            data[f"{key}_phase{suffix}"] = (("structure", "lambda_over_L"), P, dict(
+                units="degree", long_name=f"{long} phase relative to the wave crest at "
+                                          f"midship ({src})"))
 
 
 def _rows_deflection_x(case, rows) -> np.ndarray:

@@ -49,8 +49,9 @@ def case_lambdas(text, case, option: str = "--lambda-over-L") -> tuple[list, str
     """The waves (lambda / L) of ``option``, default (None) the case's
     ``waves.lambda_over_L`` sweep; and the name of where they come from (for messages)."""
     if text is None:
+        from ..studies.sweeps import case_sweep
         first, last, n = case.lambda_over_L
-        return ([float(v) for v in np.linspace(first, last, n)],
+        return (case_sweep(case),
                 f"waves.lambda_over_L = [{first:g}, {last:g}, {n}] (case {case.name})")
     return [float(v) for v in lambdas(text, option)], f"{option} {text}"
 

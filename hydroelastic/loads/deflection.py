@@ -45,18 +45,20 @@ def deflection_kind(case) -> str:
     return kind
 
 
-def rigid_line(case) -> np.ndarray:
-    """The rigid-body fields at the output sections, (2, n_sections): 1 (heave) and
-    x - x_G (pitch), x_G the centre of gravity of the case's beam (cached per case)."""
+def rigid_line(case, x=None) -> np.ndarray:
+    """The rigid-body fields at the points x (m, default the output sections), (2, n_x):
+    1 (heave) and x - x_G (pitch), x_G the centre of gravity of the case's beam (cached
+    per case)."""
     key = case.key()
     if key not in _RIGID:
         from ..structure import beam_from_case
-        xs = np.asarray(case.x_sections, float)
-        _RIGID[key] = np.vstack([np.ones_like(xs), xs - beam_from_case(case).x_g()])
-    return _RIGID[key]
+        _RIGID[key] = beam_from_case(case).x_g()
+    xs = np.asarray(case.x_sections if x is None else np.ravel(x), float)
+    return np.vstack([np.ones_like(xs), xs - _RIGID[key]])
 
 
-def girder_deflection(w_sections, heave, pitch, case, kind: str = "elastic") -> np.ndarray:
+def girder_deflection(w_sections, heave, pitch, case, kind: str = "elastic",
+                      x=None) -> np.ndarray:
     """The deflection of the statistics at the output sections.
 
     Parameters
@@ -70,6 +72,8 @@ def girder_deflection(w_sections, heave, pitch, case, kind: str = "elastic") -> 
         Heave at x_G (m) and pitch (rad) of the same samples or frequencies.
     kind : {"elastic", "total"}
         See the module docstring.
+    x : sequence of float, optional
+        The points (m) of ``w_sections`` when they are not the output sections.
 
     Returns
     -------
@@ -81,5 +85,5 @@ def girder_deflection(w_sections, heave, pitch, case, kind: str = "elastic") -> 
     w = np.asarray(w_sections)
     if kind == "total":
         return w
-    R = rigid_line(case)
+    R = rigid_line(case, x)
     return w - np.asarray(heave)[..., None] * R[0] - np.asarray(pitch)[..., None] * R[1]

@@ -109,6 +109,103 @@ def wave_amplitude(case, lambda_over_L: float, amplitude=None, steepness=None) -
     return A
 
 
+def lambda_value(value, name: str = "lambda_over_L") -> float:
+    """One wave length lambda / L of a run, checked: a real number (not a string, a bool
+    or a sequence), finite and > 0.
+
+    Raises
+    ------
+    ValueError
+        One line naming ``name``, the value and what is allowed (a sweep of several
+        wave lengths: ``hydroelastic.rao``).
+    """
+    if isinstance(value, (str, bytes, bool, np.bool_)) or not np.isscalar(value) and \
+            not (isinstance(value, np.ndarray) and value.ndim == 0):
+        what = "a sequence" if np.ndim(value) else type(value).__name__
+        raise ValueError(f"{name} = {value!r} is {what}; allowed: one number lambda / L > 0 "
+                         f"(e.g. 1.0; several wave lengths: hydroelastic.rao)")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r}; allowed: one number lambda / L > 0") from None
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} = {value!r}; allowed: a finite number lambda / L > 0")
+    return v
+
+
+def lambda_values(values, name: str = "lambda_over_L") -> list[float]:
+    """Wave lengths lambda / L of a sweep, checked: one number or a flat sequence of
+    numbers (each as :func:`lambda_value`), at least one."""
+    if isinstance(values, (str, bytes)) or np.ndim(values) == 0:
+        return [lambda_value(values, name)]
+    values = list(values)
+    if not values:
+        raise ValueError(f"{name} = []; allowed: one or more numbers lambda / L > 0")
+    return [lambda_value(v, f"{name}[{i}]") for i, v in enumerate(values)]
+
+
+#: Hydro FMU parameters a regular-wave run sets itself, and what to give instead: a
+#: different value would run another wave than the one the amplitude fit and the
+#: frequency-domain reference use (docs/conventions.md section 2)
+RUN_HYDRO_PARAMETERS = {
+    "wave_frequency": "set the wave by lambda_over_L",
+    "wave_amplitude": "set it by amplitude= or steepness=",
+    "wave_kind": "a regular wave (0); irregular seas: hydroelastic sea-states",
+    "wave_heading": "head seas (pi), the reference's heading",
+    "wave_phase": "0, the crest at midship at t = 0 (the phase reference)",
+    "memory_time": "set the case's hydro.memory_time",
+    "froude_krylov": "set it by froude_krylov=",
+}
+#: structure FMU parameters whose change the frequency-domain reference would not see
+RUN_STRUCTURE_PARAMETERS = {
+    "damping_ratio": "set the case's structure.damping_ratio",
+    "mass_scale": "1 (change the case's mass table)",
+    "stiffness_scale": "1 (change the case's EI table)",
+    "x_section": "set the case's output sections",
+}
+
+
+def check_run_parameters(case, omega: float, A: float, hydro_parameters=None,
+                         structure_parameters=None) -> None:
+    """Refuse FMU parameters that contradict the run (:data:`RUN_HYDRO_PARAMETERS`,
+    :data:`RUN_STRUCTURE_PARAMETERS`): a value other than the one the run sets itself
+    (the wave of ``omega`` and amplitude ``A``, head seas, the case's memory time and
+    Froude-Krylov model) would leave the amplitude fit and the reference at the old wave.
+
+    Raises
+    ------
+    ValueError
+        One line naming the parameter, its value, the run's and what to give instead.
+    """
+    from ..case import FROUDE_KRYLOV
+    run = dict(wave_frequency=omega, wave_amplitude=A, wave_kind=0, wave_heading=math.pi,
+               wave_phase=0.0, memory_time=case.memory_time,
+               froude_krylov=list(FROUDE_KRYLOV).index(case.froude_krylov),
+               damping_ratio=case.damping_ratio, mass_scale=1.0, stiffness_scale=1.0)
+    for label, given, table in (("hydro_parameters", hydro_parameters, RUN_HYDRO_PARAMETERS),
+                                ("structure_parameters", structure_parameters,
+                                 RUN_STRUCTURE_PARAMETERS)):
+        if given is None:
+            continue
+        if not isinstance(given, dict):
+            raise ValueError(f"{label} = {given!r}; allowed: a dict of FMU parameter values")
+        for key, value in given.items():
+            base = str(key).split("[")[0]
+            if base not in table:
+                continue
+            ours = run.get(base)
+            try:
+                same = ours is not None and math.isclose(float(value), float(ours),
+                                                         rel_tol=1e-12, abs_tol=1e-15)
+            except (TypeError, ValueError):
+                same = False
+            if not same:
+                now = "" if ours is None else f" (the run's: {ours:.10g})"
+                raise ValueError(f"{label}[{key!r}] = {value!r} contradicts the run{now}: the "
+                                 f"amplitude fit and the reference would stay at the run's "
+                                 f"value; allowed: {table[base]}")
+
+
 #: per process: (case key, basis) -> the still-water equilibrium w of a nonlinear case
 _STILL_WATER: dict = {}
 
@@ -255,14 +352,20 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
     ``settled`` is False."""
     from ..case import resolve
     from .database_range import check_waves
+    lambda_over_L = lambda_value(lambda_over_L)
     xw = deflection_points(resolve(case), deflection_x)       # bad points fail first
     if prepared is None:            # waves and amplitude before any database build
-        wave_amplitude(resolve(case), lambda_over_L, amplitude, steepness)
+        c0 = resolve(case)
+        check_run_parameters(with_froude_krylov(c0, froude_krylov),
+                             c0.wave_frequency(lambda_over_L),
+                             wave_amplitude(c0, lambda_over_L, amplitude, steepness),
+                             hydro_parameters, structure_parameters)
         check_waves(resolve(case), [structure], [lambda_over_L], "lambda_over_L")
     p = prepared or prepare(with_froude_krylov(case, froude_krylov), structure)
     omega = p.case.wave_frequency(lambda_over_L)
     A = wave_amplitude(p.case, lambda_over_L, amplitude, steepness)
     case = dataclasses.replace(p.case, wave_amplitude=A)     # the scales of this run
+    check_run_parameters(case, omega, A, hydro_parameters, structure_parameters)
     short = check_run(case, structure, p.database, [omega], dt, periods,
                       scheme_name(named_scheme(scheme)), allow_short=allow_short)
     system, p, omega = wave_system(case, structure, lambda_over_L, dt=dt, periods=periods,

@@ -139,6 +139,13 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
     return rows
 
 
+def case_sweep(case) -> list[float]:
+    """The case's ``[waves] lambda_over_L`` sweep (first, last, count): evenly spaced
+    lambda / L, rounded to 12 decimals so that a file writes 0.4, not 0.39999999999999997."""
+    first, last, n = case.lambda_over_L
+    return [round(float(v), 12) for v in np.linspace(first, last, int(n))]
+
+
 def at_case_amplitude(case, rows) -> list[dict]:
     """The rows with their amplitudes scaled to the case's ``waves.amplitude`` (what
     :func:`hydroelastic.results.rao_dataset` normalises by): the same nondimensional RAOs
