@@ -34,6 +34,7 @@ from .case_checks import (CaseError, DEFLECTIONS, EXTRAPOLATE, MAX_CASE_BYTES,
                           integer, lid_setting, mesh_digest, mesh_path, number, number_list,
                           segments_csv, show, string, type_name)
 from .dispersion import frequency_from_wavelength, wavenumber
+from .hull_checks import check_mesh_hull, check_tables, check_trim
 
 LOG = logging.getLogger(__name__)
 
@@ -290,13 +291,16 @@ def from_dict(data: dict, base_dir: Path = CASES_DIR, source: str = "") -> Case:
                 extra={"loads": _loads(data["loads"], len(structure["x_sections"]))}
                 if "loads" in data else {})
     check_case(case)
+    check_tables(case)             # x/L for metres, before the covering rule
     if isinstance(case.mass, Table):
         check_covers(case.mass, "mass", case, mass_options["extrapolate"])
     if isinstance(case.bending_stiffness, Table):
         check_covers(case.bending_stiffness, "stiffness.EI", case, ei_extrapolate)
     try:
+        check_mesh_hull(case)      # half hull, holes, normals, dimensions (hull_checks)
         check_mesh_depth(case)
         check_mass(case, mass_options["allow_imbalance"])
+        check_trim(case, mass_options["allow_imbalance"])
     except ImportError:
         LOG.warning("Capytaine is not installed: the mesh checks of case %s (sea bed, "
                     "displacement) are skipped", name)
@@ -395,6 +399,11 @@ def _mass_segments(spec, base_dir, scale, x_aft, x_fore) -> Table:
     """
     path, masses_kg, cuts_m = segments_csv(spec.get("csv"), base_dir)
     cuts = [x_aft] + [c * scale for c in cuts_m] + [x_fore]
+    if len(cuts_m) > 1 and x_fore - x_aft > 5 and 0 <= min(cuts_m) and max(cuts_m) * scale <= 1:
+        raise CaseError(f"mass.csv = {show(spec.get('csv'))}: {path}: x_fwd_cut_m x hull.scale "
+                        f"spans [{min(cuts_m) * scale:.6g}, {max(cuts_m) * scale:.6g}] m on a "
+                        f"{x_fore - x_aft:.6g} m hull: x/L given for metres? allowed: cuts in "
+                        f"metres (model scale: times hull.scale)")
     for i in range(len(cuts) - 1):
         if not cuts[i + 1] > cuts[i]:
             raise CaseError(f"mass.csv = {show(spec.get('csv'))}: {path} rows {max(i, 1)} to "

@@ -583,8 +583,10 @@ def check_mesh_depth(case) -> None:
 
 
 def check_mass(case, allow_imbalance: bool) -> None:
-    """Weight = buoyancy within MASS_TOLERANCE (unless balanced or allowed)."""
-    if isinstance(case.mass, str) or case.mass_balance or allow_imbalance:
+    """Weight = buoyancy within MASS_TOLERANCE (unless balanced or allowed); masses about
+    1000 x off the displacement are refused in any case, with the unit slip they suggest
+    (balance_to_displacement would scale them silently)."""
+    if isinstance(case.mass, str):
         return
     if case.mesh_file is None:
         volume = case.breadth * case.draft * (case.x_fore - case.x_aft)
@@ -601,7 +603,20 @@ def check_mass(case, allow_imbalance: bool) -> None:
         total = table_integral(case.mass, case.x_aft, case.x_fore)
         what = "mass (table)"
     displaced = case.rho * volume
-    off = total / displaced - 1
+    ratio = total / displaced
+    slips = {1e-3: "masses in t (t/m) for kg (kg/m)? the keys are in kg/m and kg, x 1000",
+             1e3: "masses in g, or 1000 x too large (kg versus t)? the keys are in kg/m and "
+                  "kg"}
+    for factor, slip in slips.items():
+        if abs(math.log10(ratio / factor)) < 0.3:
+            raise CaseError(f"{what}: the total mass {total:.6g} kg is {ratio:.4g} x rho x "
+                            f"displaced volume = {displaced:.6g} kg: {slip}; allowed: a "
+                            f"total mass within {100 * MASS_TOLERANCE:g} % of the "
+                            f"displacement (mass.balance_to_displacement would scale the "
+                            f"masses by {1 / ratio:.4g} and hide the slip)")
+    if case.mass_balance or allow_imbalance:
+        return
+    off = ratio - 1
     if abs(off) > MASS_TOLERANCE:
         raise CaseError(f"{what}: the total mass {total:.6g} kg differs from rho x displaced "
                         f"volume = {displaced:.6g} kg by {100 * off:+.1f} %; allowed: within "

@@ -91,11 +91,14 @@ def test_missing_and_unreadable_mesh(tmp_path):
         _load_triangles(str(tmp_path / "nope.hst"), "hydrostar", 1.0)
 
 
-def test_a_mesh_hull_lid_close_to_the_bottom_is_judged_like_a_box_lid(issc, caplog):
+def test_a_mesh_hull_lid_close_to_the_bottom_is_judged_like_a_box_lid(issc, caplog,
+                                                                     monkeypatch):
     """A mesh hull's lid panels are known only once the mesh is read: the plan then
     carries them, and a lid as close to the bottom as a box's gets the box's warning
-    (draft / lid panel 0.25 to 1) or error (below 0.25), not a TypeError."""
+    (draft / lid panel 0.25 to 1) or error (below 0.25), not a TypeError.  (The drafts
+    here are not the mesh's: the mesh-versus-case check, which refuses them, is off.)"""
     import dataclasses
+    monkeypatch.setattr("hydroelastic.hull_checks.check_mesh_hull", lambda case: None)
     import logging
     from hydroelastic.case_checks import CaseError
     from hydroelastic.hydrodynamics.database import check_for_database

@@ -235,6 +235,8 @@ def check_for_database(case, *, coarse: bool = False, omegas=None, panel_size=No
                 f"{w_ok:.3g} rad/s")
     if case.mesh_file is not None:
         mesh_triangles(case)          # a malformed file: CaseError naming the path only
+        from ..hull_checks import check_mesh_hull
+        check_mesh_hull(case)         # half hull, holes, normals, dimensions
     plan = build_plan(case, coarse=coarse, omegas=omegas, panel_size=panel_size)
     if plan.lid_too_close:
         raise CaseError(plan.lid_error(case.draft))

@@ -185,9 +185,23 @@ def read_mesh(path, mesh_format: str):
         return cpt.load_mesh(str(plain), file_format=mesh_format)
 
 
-@functools.lru_cache(maxsize=8)
+def _stamp(mesh_file):
+    """What tells one version of a file from another in the caches (mtime, size)."""
+    try:
+        st = Path(mesh_file).stat()
+    except (OSError, TypeError, ValueError):
+        return None
+    return st.st_mtime_ns, st.st_size
+
+
 def _load_triangles(mesh_file: str, mesh_format: str, scale: float) -> np.ndarray:
-    """Triangles of the immersed part of a mesh file, scaled to full scale."""
+    """Triangles of the immersed part of a mesh file, scaled to full scale (cached per
+    version of the file: a mesh rewritten in place is read again)."""
+    return _cached_triangles(mesh_file, mesh_format, scale, _stamp(mesh_file))
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_triangles(mesh_file: str, mesh_format: str, scale: float, stamp) -> np.ndarray:
     path = Path(mesh_file)
     if not path.is_file():
         raise HullGeometryError(f"mesh_file = {str(path)!r}: no such file")
@@ -222,7 +236,8 @@ def _load_triangles(mesh_file: str, mesh_format: str, scale: float) -> np.ndarra
 
 def _sections_key(case):
     return (case.mesh_file, case.mesh_format, float(case.mesh_scale), float(case.x_aft),
-            float(case.x_fore), float(case.breadth), float(case.draft))
+            float(case.x_fore), float(case.breadth), float(case.draft),
+            _stamp(case.mesh_file) if case.mesh_file else None)
 
 
 def hull_sections(case) -> HullSections:
@@ -245,7 +260,7 @@ def hull_sections(case) -> HullSections:
 
 @functools.lru_cache(maxsize=16)
 def _hull_sections(key) -> HullSections:
-    mesh_file, mesh_format, scale, x_aft, x_fore, breadth, draft = key
+    mesh_file, mesh_format, scale, x_aft, x_fore, breadth, draft, _ = key
     x = np.linspace(x_aft, x_fore, N_STATION_INTERVALS + 1)
     if mesh_file is None:
         return HullSections(x, np.full(x.size, breadth), np.full(x.size, breadth * draft),
