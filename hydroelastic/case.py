@@ -337,22 +337,21 @@ BEAM_OVER_LENGTH = (0.5, 2.0)
 
 def _check_beam_ends(x_aft: float, x_fore: float, scale: float, length: float) -> None:
     """hull.x_aft and hull.x_fore (mesh frame) x hull.scale against hull.length: ends given
-    at full scale on a model-scale (or millimetre) mesh are named as such, before they
-    show up as output sections outside the hull or as a trim."""
+    in full-scale metres on a model-scale (or millimetre) mesh (their beam times
+    hull.scale off hull.length, the beam itself about hull.length) are named as such,
+    before they show up as output sections outside the hull or as a trim (other
+    disagreements are the mesh checks', which name the mesh's own dimensions)."""
     beam = (x_fore - x_aft) * scale
     lo, hi = BEAM_OVER_LENGTH
-    if lo <= beam / length <= hi:
+    if scale == 1 or lo <= beam / length <= hi or not lo <= beam / scale / length <= hi:
         return
-    hint = ""
-    if scale != 1 and lo <= beam / scale / length <= hi:       # ends given at full scale
-        off = [(k, v) for k, v in (("x_aft", x_aft), ("x_fore", x_fore)) if v != 0 and (
-            beam < lo * length or abs(v * scale) > hi * length)]
-        hint = (" (full-scale metres? they are in the mesh's frame and units, before "
-                "hull.scale: " + ", ".join(f"{k} = {v / scale:.6g}" for k, v in off) + "?)"
-                ) if off else ""
+    off = [(k, v) for k, v in (("x_aft", x_aft), ("x_fore", x_fore)) if v != 0 and (
+        beam < lo * length or abs(v * scale) > hi * length)]
     raise CaseError(f"hull.x_aft = {x_aft:g}, hull.x_fore = {x_fore:g} x hull.scale = "
-                    f"{scale:g} give a {beam:.6g} m beam for hull.length = {length:g} m"
-                    f"{hint}; allowed: (x_fore - x_aft) x hull.scale {lo:g} to {hi:g} x "
+                    f"{scale:g} give a {beam:.6g} m beam for hull.length = {length:g} m: "
+                    f"full-scale metres? the ends are in the mesh's frame and units, before "
+                    f"hull.scale (" + ", ".join(f"{k} = {v / scale:.6g}" for k, v in off)
+                    + f"?); allowed: (x_fore - x_aft) x hull.scale {lo:g} to {hi:g} x "
                     f"hull.length")
 
 

@@ -97,9 +97,9 @@ def cmd_sea_states(args) -> int:
               "FD Rayleigh; +-1 rec: std error of one record's std):")
         for line in design_summary(rows, case):
             print(line)
-        print(f"wrote {args.out}/short_term.csv, loads_<name>.csv / .nc, spectrum_<name>.png, "
-              f"peaks_<name>.png" + (", fatigue.csv" if any(r.get("fatigue") for r in rows)
-                                     else ""))
+        figures = "" if args.no_figures else ", spectrum_<name>.png, peaks_<name>.png"
+        print(f"wrote {args.out}/short_term.csv, loads_<name>.csv / .nc{figures}"
+              + (", fatigue.csv" if any(r.get("fatigue") for r in rows) else ""))
     return 0
 
 

@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..bounds import rounded
 from .quality import LID_CLEARANCE_GOOD, LID_CLEARANCE_MIN  # noqa: F401 (the lid rule)
 
 LOG = logging.getLogger(__name__)
@@ -173,19 +174,20 @@ class MeshPlan:
 
     def lid_error(self, draft: float) -> str:
         """Why this lid is refused and what to do instead (for a CaseError)."""
+        good, least = (rounded(draft / c, -1, 3) for c in (LID_CLEARANCE_GOOD, LID_CLEARANCE_MIN))
         alt = ("hydro.lid = false (or \"auto\")" if self.omega_irregular >= self.omega_top
-               else f"hydro.omega_max below the irregular frequency {self.omega_irregular:.3g} "
-                    f"rad/s with hydro.lid = false")
+               else f"hydro.omega_max below the irregular frequency "
+                    f"{rounded(self.omega_irregular, -1, 3):g} rad/s with hydro.lid = false")
         if self.mesh_hull:      # the mesh's panels are its own: only the lid's can change
             where = (f"the lid's panels of {self.panel_size:g} m would sit {draft:g} m above "
                      f"the bottom (draft / lid panel size")
-            smaller = (f"lid panels of at most {draft / LID_CLEARANCE_GOOD:.3g} m (the build's "
-                       f"panel_size; {draft / LID_CLEARANCE_MIN:.3g} m with a warning)")
+            smaller = (f"lid panels of at most {good:g} m (the build's panel_size; {least:g} m "
+                       f"with a warning)")
         else:
             where = (f"the lid would sit {draft:g} m above the bottom panels of "
                      f"{self.panel_size:g} m (draft / panel size")
-            smaller = (f"panels of at most {draft / LID_CLEARANCE_GOOD:.3g} m (hydro.panel_size; "
-                       f"{draft / LID_CLEARANCE_MIN:.3g} m with a warning)")
+            smaller = (f"panels of at most {good:g} m (hydro.panel_size; {least:g} m with a "
+                       f"warning)")
         return (f"hydro.lid = {str(self.lid_setting).lower()}: {where} "
                 f"{self.lid_clearance:.3g} < {LID_CLEARANCE_MIN}): a lid that close inflates "
                 f"the damping (measured 3x for the 0.5 m plate with 3.75 m panels); allowed: "
@@ -200,7 +202,7 @@ class MeshPlan:
         return (f"{where} {self.lid_clearance:.3g} < {LID_CLEARANCE_GOOD}): expect "
                 f"the damping a few % high at the top of the wave band (+6 % at 1.5 rad/s, "
                 f"+30 % at 2 rad/s measured at 0.5); {'lid ' if self.mesh_hull else ''}panels "
-                f"of at most {draft / LID_CLEARANCE_GOOD:.3g} m avoid it")
+                f"of at most {rounded(draft / LID_CLEARANCE_GOOD, -1, 3):g} m avoid it")
 
     def no_lid_warning(self) -> str | None:
         """The warning of hydro.lid = false with the irregular frequency inside the grid

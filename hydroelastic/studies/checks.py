@@ -30,6 +30,8 @@ import math
 
 import numpy as np
 
+from ..bounds import rounded
+
 LOG = logging.getLogger(__name__)
 
 #: below this many steps per wave period a run is refused
@@ -59,7 +61,8 @@ def check_step(omega: float, dt: float, scheme_name: str = "gauss-seidel",
     if n < MIN_STEPS_PER_PERIOD * (1 - 1e-9):
         raise ValueError(
             f"{where}dt = {dt:g} s resolves the wave period T = {T:.4g} s with {n:.2g} steps; "
-            f"at least {MIN_STEPS_PER_PERIOD} are needed (dt <= {T / MIN_STEPS_PER_PERIOD:.4g} "
+            f"at least {MIN_STEPS_PER_PERIOD} are needed (dt <= "
+            f"{rounded(T / MIN_STEPS_PER_PERIOD, -1):g} "
             f"s); the default dt = T/50 = {T / 50:.4g} s keeps the VBM error near 1e-3")
     if n < WARN_STEPS_PER_PERIOD:
         C = ERROR_CONSTANT.get(scheme_name)

@@ -31,6 +31,7 @@ import numpy as np
 from orchestrator.files import atomic_path
 from orchestrator.master import run as run_master
 
+from ..bounds import inward, rounded
 from ..case import resolve
 from ..coupling import coupled_system
 from ..loads.spectral import COMPONENT_RANGE, component_range
@@ -76,7 +77,7 @@ def read_scatter(path) -> list[dict]:
                      duration_s=float(r["duration_s"]),
                      gamma=float(r.get("gamma") or 3.3),
                      spectrum=(r.get("spectrum") or "jonswap").strip().lower(),
-                     seed=int(r.get("seed") or k),
+                     seed=_seed(r.get("seed"), k),
                      name=(r.get("name") or f"ss{k + 1:03d}").strip(),
                      n_seeds=_n_seeds(r.get("n_seeds"), path, k),
                      occurrences=float(r.get("occurrences") or 1.0))
@@ -101,6 +102,10 @@ def read_scatter(path) -> list[dict]:
         if not math.isfinite(s["heading_deg"]):
             raise ValueError(f"scatter file {path}, row {k + 2}: heading_deg = "
                              f"{s['heading_deg']} must be a finite angle (180 = head seas)")
+        if s["seed"] + s["n_seeds"] - 1 > MAX_SEED:
+            raise ValueError(f"scatter file {path}, row {k + 2}: seed = {s['seed']} with "
+                             f"n_seeds = {s['n_seeds']} runs seeds up to "
+                             f"{s['seed'] + s['n_seeds'] - 1}; allowed: at most {MAX_SEED}")
         s["row"] = f"row {k + 2} of {path.name}"
         out.append(s)
     check_names(out)                   # the rows (the groups of their seeds)
@@ -141,6 +146,19 @@ def check_names(states) -> None:
 
 #: at most this many seeds per scatter row
 MAX_SEEDS = 50
+#: the largest seed: the Hydro FMU's seed is an FMI Integer (32 bits)
+MAX_SEED = 2 ** 31 - 1
+
+
+def _seed(text, k) -> int:
+    """The ``seed`` of a scatter row (default the row number), an integer 0-MAX_SEED."""
+    text = "" if text is None else str(text).strip()
+    if not text:
+        return k
+    if not text.isdigit() or int(text) > MAX_SEED:
+        raise ValueError(f"seed = {text!r}; allowed an integer 0-{MAX_SEED} (the Hydro "
+                         f"FMU's seed is a 32-bit FMI Integer)")
+    return int(text)
 
 
 def _n_seeds(text, path, k) -> int:
@@ -177,9 +195,9 @@ def check_states(case, states, database, dt=None) -> None:
             tp_lo = 2 * math.pi * COMPONENT_RANGE[1] / om.max()
             tp_hi = 2 * math.pi * COMPONENT_RANGE[0] / om.min()
             raise ValueError(f"{where}: Tp = {s['Tp']} s puts wave components at "
-                             f"{lo:.3g}-{hi:.3g} rad/s, outside the database's "
-                             f"{om.min():.3g}-{om.max():.3g} rad/s; allowed Tp "
-                             f"{tp_lo:.3g}-{tp_hi:.3g} s for case {case.name!r}")
+                             f"{lo:.4g}-{hi:.4g} rad/s, outside the database's "
+                             f"{om.min():.4g}-{om.max():.4g} rad/s; allowed Tp "
+                             f"{inward(tp_lo, tp_hi)} s for case {case.name!r}")
         d = np.abs((heads - s["heading_deg"] + 180.0) % 360.0 - 180.0)
         if d.min() > 1e-6:
             raise ValueError(f"{where}: heading_deg = {s['heading_deg']} is not in the "
@@ -189,7 +207,8 @@ def check_states(case, states, database, dt=None) -> None:
         if not h > 0 or s["duration_s"] < 4 * 2 * s["Tp"] + 10 * h:
             raise ValueError(f"{where}: duration_s = {s['duration_s']} s is shorter than the "
                              f"start ramp and the statistics window need (at least "
-                             f"{8 * s['Tp'] + 10 * h:.4g} s: the statistics start at twice "
+                             f"{rounded(8 * s['Tp'] + 10 * h, 1):g} s: the statistics start "
+                             f"at twice "
                              f"the 2 Tp ramp)")
 
 
