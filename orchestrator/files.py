@@ -20,7 +20,9 @@ def atomic_path(path):
     removed and ``path`` is left as it was.  A writer that fails with an error of
     its own (netCDF's "HDF error" on a full disk) is asked of the file system: when a
     small write in the same folder fails too (:func:`probe_folder`), that
-    :class:`OSError` is raised instead, naming ``path`` (the cause a user can fix).
+    :class:`OSError` is raised instead, naming ``path`` (the cause a user can fix); an
+    OSError of a write that names no file (a full disk, a file-size limit) is raised
+    naming ``path``.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -31,6 +33,8 @@ def atomic_path(path):
     except BaseException as err:
         with contextlib.suppress(OSError):
             tmp.unlink()
+        if isinstance(err, OSError) and err.filename is None:    # a write(): name the file
+            raise OSError(err.errno, err.strerror, str(path)) from err
         if isinstance(err, Exception) and not isinstance(err, OSError):
             try:
                 probe_folder(path.parent)

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
 import sys
 from pathlib import Path
 
@@ -160,17 +159,12 @@ def write_csv(path, rows, units=None) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     names = list(rows[0])
     header = [f"{n} [{units(n)}]" if units and units(n) else n for n in names]
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
-    try:
-        with tmp.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(header)
-            w.writerows([repr(float(r[n])) if isinstance(r[n], float) else r[n] for n in names]
-                        for r in rows)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    from orchestrator.files import atomic_path
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows([repr(float(r[n])) if isinstance(r[n], float) else r[n] for n in names]
+                    for r in rows)
     return path
 
 
