@@ -195,6 +195,42 @@ def test_headings_must_cover_the_case(case, db, wamit, tmp_path):
         import_wamit(variant(wamit, tmp_path, to_150, ".3"), case, wamit / "pb_basis.csv")
 
 
+def test_frequencies_for_periods_are_refused(case, wamit, tmp_path):
+    """WAMIT's IPEROUT = 2 (frequencies in the first column) read as periods: the
+    coefficients sit at the wrong frequencies and fail Ogilvie's relation (77 %)."""
+    import math
+
+    from hydroelastic.interop.wamit import import_wamit
+
+    def as_frequency(rows):
+        for r in rows:
+            if float(r[0]) > 0:
+                r[0] = repr(2 * math.pi / float(r[0]))
+        return rows
+    p = variant(wamit, tmp_path, as_frequency)
+    rows = [r.split() for r in (tmp_path / "pb.3").read_text().splitlines()]
+    (tmp_path / "pb.3").write_text("\n".join(" ".join(r) for r in as_frequency(rows)) + "\n")
+    with pytest.raises(InteropError, match=r"pb: no physical infinite-frequency added mass.*"
+                                           r"Ogilvie error 77"):
+        import_wamit(p, case, wamit / "pb_basis.csv")
+
+
+def test_unit_slips_are_refused(case, db, wamit, tmp_path):
+    """Files written with ULEN = 10 read with ULEN = 1 (A 1e-3 x, C 1e-2 x, X 1e-2 x, all
+    consistent with each other): before accepted; judged against the case's beam."""
+    from hydroelastic.interop.wamit import export_wamit, import_wamit
+    export_wamit(db, tmp_path / "pb", ulen=10.0)
+    with pytest.raises(InteropError, match=r"the hydrostatic restoring of heave is 0.01 x the "
+                                           r"case's beam .*allowed 0.5-2 x: .*ULEN \(--ulen\)"):
+        import_wamit(tmp_path / "pb", case, wamit / "pb_basis.csv")
+    (tmp_path / "pb.hst").unlink()          # no hydrostatics: the long-wave excitation
+    with pytest.raises(InteropError, match=r"the heave excitation at 0.05 rad/s \(lambda/L = "
+                                           r"86\) is 0.00988 x the case's beam"):
+        import_wamit(tmp_path / "pb", case, wamit / "pb_basis.csv")
+    assert import_wamit(tmp_path / "pb", case, wamit / "pb_basis.csv", ulen=10.0).sizes[
+        "radiating_dof"] == 8
+
+
 def test_summary_says_what_is_in_the_file(case, db, wamit, tmp_path):
     """Before: 'None hull panels + None lid panels, panel size nan', a lid line, a
     Capytaine version of a WAMIT file, 'solve time nan s', '+ omega = inf' without one."""

@@ -36,6 +36,11 @@ CONVENTIONS = (
     "matrices [i, j] = force on influenced_dof i from radiating_dof j; generalised force "
     "F_i = int f(x) phi_i(x) dx")
 DIMS2 = ("influenced_dof", "radiating_dof")
+#: the source's heave restoring and long-wave heave excitation over the case's beam's:
+#: refused outside SCALE_LIMITS (a ULEN or rho slip), a warning beyond 1 +- SCALE_WARN
+#: (paper_barge WAMIT round trip: 1 and 0.988 at lambda/L = 86)
+SCALE_LIMITS = (0.5, 2.0)
+SCALE_WARN = 0.10
 #: the end of a quality gate's message (the fix in our own build) -> the fix of a source
 SOURCE_HINTS = {
     "; the panels do not resolve": "; the source's solve does not resolve the case's waves: "
@@ -137,6 +142,7 @@ def assemble_database(case, basis, *, omega, headings, added_mass, damping, exci
                   else "fitted to Ogilvie's relation (none in the source)",
                   "import_hydrostatics": "from the source" if hydrostatics is not None
                   else "rho g int b phi_i phi_j dx on the case's beam (none in the source)"}
+    check_scales(case, basis, ds, hydrostatics, source)
     if hydrostatics is None:
         LOG.warning("no hydrostatics in the source: hydrostatic_stiffness = rho g int b phi_i "
                     "phi_j dx on the beam of case %s", case.name)
@@ -179,6 +185,42 @@ def assemble_database(case, basis, *, omega, headings, added_mass, damping, exci
                     "modes); import the elastic modes as generalised dofs for that", source,
                     ", ".join(names), case.name, case.n_elastic_modes)
     return ds
+
+
+def check_scales(case, basis, ds, hydrostatics, source) -> None:
+    """Refuse a source whose units are not the case's (a WAMIT ULEN or rho slip, another
+    hull), judged against the case's beam C_b = rho g int b phi_i^2 dx: the source's
+    diagonal hydrostatic restoring of every dof but pitch (whose metacentric terms are
+    the source's own, docs/interop.md) and the heave excitation of the longest wave
+    (lambda >= 10 L: the Froude-Krylov limit rho g int b dx) within
+    SCALE_LIMITS of C_b, a warning beyond SCALE_WARN."""
+    C_b = np.diag(beam_hydrostatics(case, basis))
+    names = list(basis.names)
+    hint = ("the source's units are not the case's: WAMIT's ULEN (--ulen), the water "
+            "density, or another hull or draft than the case's")
+
+    def judge(what, value, ref):
+        r = float(value / ref)
+        if not SCALE_LIMITS[0] <= r <= SCALE_LIMITS[1]:
+            raise InteropError(f"imported database {source}: {what} is {r:.3g} x the case's "
+                               f"beam ({ref:.4g}, rho g int b phi^2 dx); allowed "
+                               f"{SCALE_LIMITS[0]:g}-{SCALE_LIMITS[1]:g} x: {hint}")
+        if abs(r - 1) > SCALE_WARN:
+            LOG.warning("imported database %s: %s is %.3g x the case's beam (%.4g): the "
+                        "structure FMUs use the beam's", source, what, r, ref)
+    if hydrostatics is not None:
+        C = np.diag(np.asarray(hydrostatics, dtype=float))
+        for i, name in enumerate(names):
+            if name != "pitch" and C_b[i] > 0:
+                judge(f"the hydrostatic restoring of {name}", C[i], C_b[i])
+    if "heave" in names and C_b[names.index("heave")] > 0:
+        k = ds["wavenumber"].values[0]
+        if 2 * math.pi / k >= 10 * case.length:
+            i = names.index("heave")
+            X = np.abs(ds["excitation_force"].values[0, :, i])
+            judge(f"the heave excitation at {float(ds['omega'].values[0]):.4g} rad/s "
+                  f"(lambda/L = {2 * math.pi / k / case.length:.3g})", float(np.max(X)),
+                  C_b[i])
 
 
 def check_headings(case, headings, source) -> None:
