@@ -189,3 +189,18 @@ def test_bake_arrays_reals_and_booleans(exported, tmp_path):
     assert r["q_start[3]"][0] == 0.01 and r["q_start[2]"][0] == 0.0
     assert r["damping_ratio"][0] == 0.02 and not r["hydrostatics_on_structure"][0]
     assert r["q[3]"][0] == pytest.approx(0.01)
+
+
+def test_plain_fmpy_fem_export_and_valid_fmus(build_dir, tmp_path):
+    """The FEM export in plain fmpy, and every baked FMU valid for fmpy's validator."""
+    from fmpy.validation import validate_fmu
+    w = X.export_system("paper_barge", "fem", "ssp", tmp_path, lambda_over_L=LOL,
+                        n_steps=150, build_dir=build_dir)
+    s = w["system"]
+    c = compare(plain_fmpy(w["ssp"], s.n_steps, s.step_size), X.run_jacobi(s, n_steps=s.n_steps))
+    print(f"\nFEM plain simulate_ssp vs orchestrator: max rel {c['max_rel']:.3e}")
+    assert c["max_rel"] <= 1e-9, c
+    with zipfile.ZipFile(w["ssp"]) as zf:
+        for name in (n for n in zf.namelist() if n.endswith(".fmu")):
+            zf.extract(name, tmp_path / "x")
+            assert validate_fmu(str(tmp_path / "x" / name)) == [], name
