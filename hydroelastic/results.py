@@ -143,6 +143,36 @@ def phase_deg(X) -> np.ndarray:
     return np.degrees(-np.angle(np.asarray(X)))
 
 
+def csv_header(name: str, unit: str | None) -> str:
+    """A CSV column header: ``name [unit]`` (``[-]`` for a pure number), ``name`` alone for
+    a text column (``unit`` None).  CSV units are spelled one way (:data:`CSV_UNITS`)."""
+    if unit is None:
+        return name
+    unit = CSV_UNITS.get(unit, unit)
+    return f"{name} [{unit}]"
+
+
+#: the one CSV spelling of a unit (NetCDF keeps CF's: ``1``, ``degree``)
+CSV_UNITS = {"1": "-", "": "-", "degree": "deg", "N.m": "N m", "N*m": "N m"}
+
+
+def column_name(header: str) -> str:
+    """The name of a CSV header ``name [unit]`` (a header without a unit as it is)."""
+    h = header.strip().removeprefix("\ufeff")
+    if h.endswith("]") and " [" in h:
+        return h[:h.rindex(" [")]
+    return h
+
+
+def read_csv_rows(path) -> list[dict]:
+    """The rows of a CSV file the tool wrote, keyed by the column names without their
+    units (:func:`column_name`): ``td_std [unit]`` is ``td_std``."""
+    with open(path, newline="", encoding="utf-8-sig") as fh:
+        reader = csv.reader(fh)
+        names = [column_name(h) for h in next(reader, [])]
+        return [dict(zip(names, row)) for row in reader]
+
+
 def fmt_x(x: float) -> str:
     """A coordinate without float noise: 28.66, not 28.660000000000004."""
     return f"{float(x):.10g}"

@@ -29,6 +29,7 @@ import pytest
 from hydroelastic.case import resolve
 from hydroelastic.cli import main
 from hydroelastic.loads import report, spectral, short_term
+from hydroelastic.results import read_csv_rows
 from hydroelastic.studies import sea_states
 from hydroelastic.studies.prepare import prepare
 
@@ -199,7 +200,7 @@ def test_sea_states_command_writes_design_values_and_resumes(tmp_path, capsys, c
                  "loads_springing.nc", "fatigue_wave.csv", "spectrum_wave.png",
                  "peaks_springing.png", "vbm_wave.nc"):
         assert (out / name).is_file(), name
-    rows = list(csv.DictReader((out / "short_term.csv").open()))
+    rows = list(read_csv_rows(out / "short_term.csv"))
     assert len(rows) == 2 * 3 * len(case.x_sections)               # M, V and w
     assert {r["unit"] for r in rows if r["quantity"] == "w"} == {"m"}
     x = repr(case.x_sections[case.midship_section])
@@ -212,13 +213,13 @@ def test_sea_states_command_writes_design_values_and_resumes(tmp_path, capsys, c
         assert n == int(spr["td_n_peaks"]) and ds["S_M"].dims == ("omega", "x_section")
         for var, unit in (("w_td_std", "m"), ("w_fd_std", "m"), ("w_fd_mpm_rayleigh", "m"),
                           ("w_td_max_pos", "m"), ("w_fd_m0", "m2"), ("S_w", "m2 s/rad"),
-                          ("w_peaks", "m"), ("M_td_std", "N.m"), ("w_fd_upcrossing_rate_hz",
+                          ("w_peaks", "m"), ("M_td_std", "N m"), ("w_fd_upcrossing_rate_hz",
                                                                  "Hz")):
             assert ds[var].attrs["unit"] == unit, var
     with xr.open_dataset(out / "vbm_springing.nc") as ds:
         assert ds["w"].attrs["unit"] == "m" and ds["w"].dims == ("time", "x_section")
     assert float(spr["td_std_hf"]) == pytest.approx(float(spr["fd_std_hf"]), rel=0.3)
-    fat = {r["name"]: r for r in csv.DictReader((out / "fatigue.csv").open())
+    fat = {r["name"]: r for r in read_csv_rows(out / "fatigue.csv")
            if r["x_section"] == x}
     # springing's share of the damage: spectral (Dirlik of the whole vs of the WF part)
     # 4.7 %; the rainflow share of one 330 s record scatters (1.5-15 % over seeds)
@@ -243,7 +244,7 @@ def test_sea_states_command_writes_design_values_and_resumes(tmp_path, capsys, c
     assert main(["long-term", "--scatter", str(one), "--sea-states", str(out), "--out", str(lt),
                  "--probability", "1e-6", "--years", "1"]) == 0
     assert "time domain" in capsys.readouterr().out
-    td = list(csv.DictReader((lt / "return_values_td.csv").open()))
+    td = list(read_csv_rows(lt / "return_values_td.csv"))
     alone = []                            # each state alone: the mixture lies between
     for name in ("wave", "springing"):
         r = next(r for r in rows if r["name"] == name and r["quantity"] == "M"
@@ -282,8 +283,8 @@ def test_long_term_and_fatigue_commands(tmp_path, capsys, case):
                  "--probability", "1e-3,1e-8", "--years", "1"]) == 0
     text = capsys.readouterr().out
     assert "IACS UR S11" in text
-    rv = list(csv.DictReader((out / "return_values.csv").open()))
-    cells = list(csv.DictReader((out / "long_term_cells.csv").open()))
+    rv = list(read_csv_rows(out / "return_values.csv"))
+    cells = list(read_csv_rows(out / "long_term_cells.csv"))
     m0 = float(cells[0]["m0"])
     for r in rv:      # one sea state: the long term is its short-term Rayleigh law exactly
         q = float(r["probability_per_cycle"])
@@ -292,9 +293,9 @@ def test_long_term_and_fatigue_commands(tmp_path, capsys, case):
     sp = spectral.state_spectra(tr, dict(STATE), 1000.0, 1.3)
     assert m0 == pytest.approx(float(sp.stats["M"]["m0"][case.midship_section]), rel=2e-3)
     out2 = tmp_path / "std"
-    assert main(["long-term", "--scatter", "standin-nns", "--out", str(out2)]) == 0
+    assert main(["long-term", "--scatter", "standin-nns", "--partial-spectra", "--out", str(out2)]) == 0
     text = capsys.readouterr().out
-    v8 = float(next(r for r in csv.DictReader((out2 / "return_values.csv").open())
+    v8 = float(next(r for r in read_csv_rows(out2 / "return_values.csv")
                     if r["level"] == "1e-08 per cycle")["value"])
     hog = float(text.split("hog ")[1].split(",")[0])
     assert 0.3 < v8 / hog < 3            # the anchor: same order of magnitude (not a check)
@@ -305,7 +306,7 @@ def test_long_term_and_fatigue_commands(tmp_path, capsys, case):
     assert main(["fatigue", "--scatter", str(few), "--section-modulus", "30",
                  "--out", str(out3)]) == 0
     capsys.readouterr()
-    life = list(csv.DictReader((out3 / "fatigue_life.csv").open()))
+    life = list(read_csv_rows(out3 / "fatigue_life.csv"))
     assert len(life) == len(case.x_sections)
     for r in life:
         d = [float(r[k]) for k in ("damage_range_counting", "damage_dirlik",
@@ -339,7 +340,7 @@ def test_case_file_section_modulus_and_scf_drive_fatigue(tmp_path, capsys, case)
         out = tmp_path / name
         assert main(["fatigue", "--scatter", str(few), "--out", str(out)] + argv) == 0
         text = capsys.readouterr().out
-        life[name] = list(csv.DictReader((out / "fatigue_life.csv").open()))
+        life[name] = list(read_csv_rows(out / "fatigue_life.csv"))
         assert ("SCF 1.2" in text) == (name == "case")
     assert {r["section_modulus_m3"] for r in life["case"]} == {"30.0"}
     assert {r["scf"] for r in life["case"]} == {"1.2"}
@@ -351,7 +352,7 @@ def test_case_file_section_modulus_and_scf_drive_fatigue(tmp_path, capsys, case)
     assert main(["fatigue", "--case", path, "--scatter", str(few), "--out",
                  str(tmp_path / "list")]) == 0
     capsys.readouterr()
-    rows = list(csv.DictReader((tmp_path / "list" / "fatigue_life.csv").open()))
+    rows = list(read_csv_rows(tmp_path / "list" / "fatigue_life.csv"))
     assert [float(r["section_modulus_m3"]) for r in rows] == zs
 
 

@@ -41,8 +41,13 @@ def cmd_modes(args) -> int:
               f"{wf / (2 * math.pi):9.4f} {rel:10.2e}")
     _wet_modes(case, n, rows)
     if args.out:
-        print(f"wrote {write_csv(out_file(args.out, '.csv'), rows)}")
+        print(f"wrote {write_csv(out_file(args.out, '.csv'), rows, units=_modes_unit)}")
     return 0
+
+
+def _modes_unit(column: str) -> str:
+    """The CSV unit of a column of ``modes.csv``."""
+    return "rad/s" if column.startswith("omega") else "Hz" if column.startswith("f_") else "-"  # zeta, rel_diff, mode
 
 
 def _wet_modes(case, n: int, rows: list) -> None:

@@ -157,8 +157,9 @@ def write_csv(path, rows, units=None) -> Path:
     where the unit is empty.  Floats are written in their shortest round-trip form."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    from ..results import csv_header
     names = list(rows[0])
-    header = [f"{n} [{units(n)}]" if units and units(n) else n for n in names]
+    header = [csv_header(n, units(n) or None) if units else n for n in names]
     from orchestrator.files import atomic_path
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)

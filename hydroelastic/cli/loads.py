@@ -2,6 +2,7 @@
 options of ``sea-states`` (docs/design-loads.md)."""
 from __future__ import annotations
 
+import logging
 import math
 import time
 from pathlib import Path
@@ -9,6 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from .common import add_case, add_structure, floats, out_folder, positive_float
+
+LOG = logging.getLogger(__name__)
 
 #: examples shown at the end of each command's --help
 LOADS_EXAMPLES = {
@@ -35,6 +38,13 @@ def add_design_options(p) -> None:
     p.add_argument("--scf", type=positive_float, default=None,
                    help="stress concentration factor on M / Z (else the case's [loads] scf, "
                         "else 1)")
+
+
+def add_partial_spectra(p) -> None:
+    """``--partial-spectra``: integrate sea states the database holds less than 99 % of."""
+    p.add_argument("--partial-spectra", action="store_true",
+                   help="integrate sea states whose wave energy lies less than 99 %% inside "
+                        "the database's frequencies over the part inside (default: refused)")
 
 
 def _section(case, text) -> int:
@@ -78,6 +88,22 @@ def _transfers(case, structure, cells):
         if h not in out:
             out[h] = spectral.transfer_functions(case, structure, db, math.radians(h))
     return out
+
+
+def _check_energy(args, cells, transfers) -> None:
+    """Refuse sea states whose wave energy the database misses (more than 1 %), unless
+    ``--partial-spectra`` (then a warning names them): before any cell is integrated."""
+    from ..loads import long_term
+    rng = {h: (float(t.omega[0]), float(t.omega[-1])) for h, t in transfers.items()}
+    frac = long_term.database_energy_fractions(cells, lambda h: rng[h])
+    low = long_term.check_energy(cells, frac, allow=getattr(args, "partial_spectra", False),
+                                 omega_range=next(iter(rng.values())))
+    if low:
+        LOG.warning(
+            "--partial-spectra: %d sea states have less than %.0f %% of their wave energy "
+            "inside the database (least %.1f %%); integrated over the part inside "
+            "(long_term_cells.csv: wave_energy_fraction)", len(low),
+            100 * long_term.ENERGY_FRACTION, 100 * float(frac.min()))
 
 
 def _cell_moments(args, case, cells, quantity, sections, transfers, journal):
@@ -124,6 +150,7 @@ def cmd_long_term(args) -> int:
     out = out_folder(args.out)
     t0 = time.perf_counter()
     transfers = _transfers(case, args.structure, cells)
+    _check_energy(args, cells, transfers)
     journal = Journal(out / "long_term.jsonl", resume=args.resume)
     mom = _cell_moments(args, case, cells, q, [j], transfers, journal)
     m0 = np.array([r["m"]["0"][0] for r in mom])
@@ -133,7 +160,7 @@ def cmd_long_term(args) -> int:
     keep = m0 > 0
     nu = np.sqrt(np.where(keep, m2, 1.0) / np.where(keep, m0, 1.0)) / (2 * math.pi)
     lt = long_term.LongTerm(p[keep], nu[keep], long_term.rayleigh_survival(m0[keep]))
-    unit = "N.m" if q == "M" else "N"
+    unit = "N m" if q == "M" else "N"
     levels = [(f"{pr:g} per cycle", pr, 1.0 / pr) for pr in probs]
     levels += [(f"{y:g} years", 1.0 / lt.cycles(y, args.at_sea_fraction),
                 lt.cycles(y, args.at_sea_fraction)) for y in years]
@@ -178,10 +205,9 @@ def check_sea_states_folder(folder, case, structure) -> None:
     ``vbm_<name>.nc``, run for this case (its journal key) and this structure; a
     ValueError (a FileNotFoundError for a missing file) names the folder, the record
     and what differs."""
-    import csv
-
     import xarray as xr
 
+    from ..results import read_csv_rows
     from ..studies.journal import key_fields
     from .outlock import holder
     shown = f"--sea-states {str(folder)!r}"
@@ -193,8 +219,7 @@ def check_sea_states_folder(folder, case, structure) -> None:
         if not (folder / name).is_file():
             raise FileNotFoundError(f"{shown}: no {name} (give the --out folder of a "
                                     f"finished hydroelastic sea-states run)")
-    with (folder / "short_term.csv").open(newline="") as fh:
-        names = sorted({r.get("name", "") for r in csv.DictReader(fh)})
+    names = sorted({r.get("name", "") for r in read_csv_rows(folder / "short_term.csv")})
     for n in names:
         path = folder / f"vbm_{n}.nc"
         try:
@@ -220,9 +245,8 @@ def _time_domain_long_term(folder, case, q, j, levels, report, out, at_sea) -> l
     """Long term from a finished ``sea-states`` run: per sea state (scatter row) the mean
     over its seeds of the Weibull fits and of the up-crossing rate, weights from its
     ``occurrences``; positive (sagging) and negative (hogging) maxima separately."""
-    import csv
-
     from ..loads import long_term
+    from ..results import read_csv_rows
     from ..studies.journal import Journal
     for name in ("sea_states.jsonl", "short_term.csv"):
         if not (folder / name).is_file():
@@ -232,9 +256,8 @@ def _time_domain_long_term(folder, case, q, j, levels, report, out, at_sea) -> l
     for row in Journal(folder / "sea_states.jsonl", resume=True).done.values():
         occ[row.get("group", row["name"])] = float(row.get("occurrences", 1.0))
     x = case.x_sections[j]
-    with (folder / "short_term.csv").open(newline="") as fh:
-        rows = [r for r in csv.DictReader(fh) if r["quantity"] == q
-                and abs(float(r["x_section"]) - x) < 1e-6]
+    rows = [r for r in read_csv_rows(folder / "short_term.csv") if r["quantity"] == q
+            and abs(float(r["x_section"]) - x) < 1e-6]
     if not rows:
         raise ValueError(f"--sea-states {str(folder)!r}: no {q} rows at x = {x:g} m (a run of "
                          f"another case?)")
@@ -258,7 +281,8 @@ def _time_domain_long_term(folder, case, q, j, levels, report, out, at_sea) -> l
         res.append(dict(level=lab, probability_per_cycle=pr, quantity=q, x_section=x,
                         value_pos=lts["pos"].value(pr), value_neg=lts["neg"].value(pr),
                         sea_states=len(names)))
-    report.write_table(out / "return_values_td.csv", res, list(res[0]))
+    report.write_table(out / "return_values_td.csv", res, list(res[0]),
+                       "N m" if q == "M" else "N")
     return res
 
 
@@ -270,17 +294,19 @@ def _write_long_term(out, case, cells, m0, nu, frac, p, share, values, x, Q, anc
                  heading_deg=c["heading_deg"], p=p[i], m0=m0[i], std=math.sqrt(m0[i]),
                  nu0_hz=nu[i] if m0[i] > 0 else 0.0, wave_energy_fraction=frac[i],
                  contribution=share[i]) for i, c in enumerate(cells)]
-    report.write_table(out / "long_term_cells.csv", rows, cols)
-    report.write_table(out / "long_term.csv", [dict(x=a, exceedance_per_cycle=b)
+    unit = "N m" if q == "M" else "N"
+    report.write_table(out / "long_term_cells.csv", rows, cols, unit)
+    report.write_table(out / "long_term.csv", [dict(value=a, exceedance_per_cycle=b)
                                                for a, b in zip(x, Q)],
-                       ("x", "exceedance_per_cycle"))
+                       ("value", "exceedance_per_cycle"), unit)
     rv = [dict(level=lab, probability_per_cycle=pr, cycles=n, value=v,
                x_section=case.x_sections[j], quantity=q,
                ur_s11_hog=anchor["hog"] if anchor else "", ur_s11_sag=anchor["sag"] if anchor
                else "") for lab, pr, n, v in values]
     report.write_table(out / "return_values.csv", rv, ("level", "probability_per_cycle",
                                                       "cycles", "value", "quantity",
-                                                      "x_section", "ur_s11_hog", "ur_s11_sag"))
+                                                      "x_section", "ur_s11_hog", "ur_s11_sag"),
+                       unit)
 
 
 def _print_long_term(args, case, cells, values, anchor, unit, lt, frac, p, q, xl, t0):
@@ -297,7 +323,7 @@ def _print_long_term(args, case, cells, values, anchor, unit, lt, frac, p, q, xl
     if anchor is not None:
         print(f"IACS UR S11 wave bending moment (L {case.length:g} m, B {case.breadth:g} m, "
               f"Cb {anchor['Cb']:.3f}, C {anchor['C']:.3f}): hog {anchor['hog']:.4e}, sag "
-              f"{anchor['sag']:.4e} N.m - an order-of-magnitude anchor (North Atlantic, "
+              f"{anchor['sag']:.4e} N m - an order-of-magnitude anchor (North Atlantic, "
               f"~1e-8), not a check")
     print(f"wrote {args.out}/long_term.csv, return_values.csv, long_term_cells.csv, "
           f"long_term.png, long_term_contributions.png")
@@ -323,6 +349,7 @@ def cmd_fatigue(args) -> int:
     t0 = time.perf_counter()
     secs = list(range(len(case.x_sections)))
     transfers = _transfers(case, args.structure, cells)
+    _check_energy(args, cells, transfers)
     journal = Journal(out / "fatigue.jsonl", resume=args.resume)
     mom = _cell_moments(args, case, cells, "M", secs, transfers, journal)
     life = years * long_term.SECONDS_PER_YEAR * args.at_sea_fraction
@@ -416,6 +443,7 @@ def register(sub) -> None:
     s.add_argument("--sea-states", default=None,
                    help="also the time-domain long term (Weibull fits, sag and hog apart) of "
                         "a finished sea-states --out folder, weighted by its occurrences")
+    add_partial_spectra(s)
     s.add_argument("--out", default="results/long_term")
     s.add_argument("--resume", action="store_true",
                    help="keep the cells already in OUT/long_term.jsonl")
@@ -431,6 +459,7 @@ def register(sub) -> None:
     s.add_argument("--years", default="25", help="design life (years)")
     s.add_argument("--at-sea-fraction", type=positive_float, default=1.0,
                    help="fraction of the design life at sea")
+    add_partial_spectra(s)
     s.add_argument("--out", default="results/fatigue")
     s.add_argument("--resume", action="store_true",
                    help="keep the cells already in OUT/fatigue.jsonl")

@@ -91,8 +91,10 @@ def cmd_run(args) -> int:
     if runs[0].no_amplitudes:             # the same record length for every structure
         return _short_run(case, runs, out, args)
     from ..results import amplitude_rows
+    from ..studies.runs import harmonic_units
     write_csv(out / "amplitudes.csv", [row for r in runs for row in amplitude_rows(case, r)])
-    write_csv(out / "harmonics.csv", [h for r in runs for h in r.harmonics])
+    write_csv(out / "harmonics.csv", [h for r in runs for h in r.harmonics],
+              units=harmonic_units)
     files, j, jq = _run_figures(case, runs, out, f"lambda/L = {args.lambda_over_L:g}")
     _print_run_line(case, runs, args)
     print(f"{'structure':>9} {'M mid (N m)':>13} {'FD':>13} {'err':>9} {'V L/4 (N)':>12} "
@@ -185,7 +187,7 @@ def cmd_reference(args) -> int:
 def cmd_convergence(args) -> int:
     """Error of the midship VBM against the frequency domain: scheme x dt, observed order."""
     from ..studies.journal import Journal
-    from ..studies.sweeps import convergence_table
+    from ..studies.sweeps import convergence_table, convergence_units
     out = None if args.out is None else out_file(args.out, ".csv")
     journal = None if out is None else Journal(out.with_suffix(".jsonl"), resume=args.resume)
     rows = convergence_table(args.case, args.structure, args.lambda_over_L,
@@ -200,7 +202,7 @@ def cmd_convergence(args) -> int:
               f"{r['order']:6.2f} {r['mean_iterations']:6.2f}"
               + (f"  diverged: {r['failure'][:60]}" if r.get("failure") else ""))
     if out is not None:
-        print(f"wrote {write_csv(out, rows)}")
+        print(f"wrote {write_csv(out, rows, units=convergence_units)}")
     return 0
 
 

@@ -28,7 +28,7 @@ def _save(fig, path) -> Path:
 
 
 def spectrum_figure(omega, S_wave, S_resp, title, path, split_omega=None,
-                    two_node=None, unit="N.m") -> Path:
+                    two_node=None, unit="N m") -> Path:
     """|H|^2 S (left axis) and S (right axis) against omega."""
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     ax.plot(omega, S_resp, color="tab:blue", lw=1.3, label="response $|H|^2 S$")
@@ -54,7 +54,7 @@ def spectrum_figure(omega, S_wave, S_resp, title, path, split_omega=None,
 
 
 def peaks_figure(peaks, troughs, sigma_fd, weibull_pos, weibull_neg, title, path,
-                 unit="N.m") -> Path:
+                 unit="N m") -> Path:
     """Exceedance of cycle maxima (sagging) and minima (hogging) vs Rayleigh and Weibull."""
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     top = 0.0
@@ -82,7 +82,7 @@ def peaks_figure(peaks, troughs, sigma_fd, weibull_pos, weibull_neg, title, path
     return _save(fig, path)
 
 
-def long_term_figure(x, q, marks, title, path, unit="N.m", anchors=None) -> Path:
+def long_term_figure(x, q, marks, title, path, unit="N m", anchors=None) -> Path:
     """Q_LT(x) on a log axis; ``marks`` [(label, q, x)] the return values."""
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     ax.semilogy(x, q, color="tab:blue", lw=1.4, label="long term (spectral)")

@@ -129,6 +129,44 @@ def cell_moments(transfer, cells, quantity: str, section: int, n: int = 1501) ->
     return dict(m0=m0, m2=m2, fraction=frac)
 
 
+#: the share of a sea state's wave variance Hs^2/16 the database must hold for the long
+#: term and fatigue to integrate it without ``--partial-spectra``
+ENERGY_FRACTION = 0.99
+
+
+def database_energy_fractions(cells, omega_range, n: int = 4001) -> np.ndarray:
+    """The share of each cell's wave variance Hs^2 / 16 that lies inside the database's
+    frequencies ``omega_range`` (rad/s, a pair or a callable heading_deg -> pair): the
+    part of the sea state the transfer functions can see."""
+    out = np.zeros(len(cells))
+    for i, c in enumerate(cells):
+        lo, hi = omega_range(c["heading_deg"]) if callable(omega_range) else omega_range
+        om = np.linspace(float(lo), float(hi), n)
+        out[i] = np.trapezoid(spectral.wave_spectrum(c)(om), om) / (c["Hs"] ** 2 / 16)
+    return out
+
+
+def check_energy(cells, fractions, *, allow: bool = False, option: str = "--partial-spectra",
+                 omega_range=None) -> list:
+    """Refuse (ValueError, one line) cells of non-zero probability whose wave energy the
+    database holds less than :data:`ENERGY_FRACTION` of; with ``allow`` return their
+    names (the caller warns; the part inside is integrated)."""
+    low = [(f, c) for f, c in zip(fractions, cells)
+           if c.get("p", 1.0) > 0 and f < ENERGY_FRACTION]
+    if not low or allow:
+        return [c["name"] for _, c in low]
+    f, worst = min(low, key=lambda t: t[0])
+    share = sum(c.get("p", 0.0) for _, c in low)
+    where = "" if omega_range is None else \
+        f" ({float(omega_range[0]):.4g}-{float(omega_range[1]):.4g} rad/s)"
+    raise ValueError(f"{len(low)} of {len(cells)} sea states (probability {share:.3g}) have "
+                     f"less than {ENERGY_FRACTION:.0%} of their wave energy inside the "
+                     f"database's frequencies{where}, the least cell {worst['name']!r} (Hs "
+                     f"{worst['Hs']:g} m, Tp {worst['Tp']:g} s) {f:.1%}; allowed: a database "
+                     f"that covers them, a scatter without them, or {option} to integrate "
+                     f"the part inside")
+
+
 def spectral_long_term(transfer, cells, quantity: str = "M", section: int = 0) -> tuple:
     """(LongTerm with Rayleigh cells, cell moments) of a scatter diagram."""
     mom = cell_moments(transfer, cells, quantity, section)

@@ -145,14 +145,19 @@ def _fatigue_row(base, m, dt, sp, j, x, case, Z, scf, curve, duration, split):
                 damage_rainflow_per_year=d_rf / duration * 365.25 * 86400)
 
 
+def squared(unit: str) -> str:
+    """The square of a unit: ``N m`` -> ``N2 m2``."""
+    return " ".join(f"{tok}2" for tok in unit.split())
+
+
 def column_unit(column: str, unit: str) -> str:
     """The unit of a :data:`SHORT_TERM_COLUMNS` column of a quantity in ``unit``."""
     if column in ("fd_m0",):
-        return f"{unit}2"
+        return squared(unit)
     if column == "fd_m2":
-        return f"{unit}2 rad2/s2"
+        return f"{squared(unit)} rad2/s2"
     if column == "fd_m4":
-        return f"{unit}2 rad4/s4"
+        return f"{squared(unit)} rad4/s4"
     if column.endswith("_hz"):
         return "Hz"
     if column in ("duration_stats_s",):
@@ -174,11 +179,67 @@ def _fmt(v):
     return v
 
 
-def write_table(path, rows, columns) -> Path:
-    """A CSV of dict rows with the given columns, atomically."""
+#: design-load columns of text (no unit): their headers are the name alone
+TEXT_COLUMNS = frozenset({"name", "group", "quantity", "unit", "spectrum", "structure",
+                          "sn_curve", "level", "period"})
+#: design-load columns of a fixed unit (CSV spelling, docs/design-loads.md)
+FIXED_UNITS = {
+    "Hs": "m", "Tp": "s", "T_given": "s", "heading_deg": "deg", "duration_s": "s",
+    "duration_stats_s": "s", "gamma": "-", "seed": "-", "dt": "s", "x_section": "m",
+    "x_over_L": "-", "t_stats_start": "s", "n_samples": "-", "section": "-", "n_seeds": "-",
+    "p": "-", "occurrences": "-", "count": "-", "weight": "-", "sea_states": "-",
+    "cycles": "-", "probability_per_cycle": "-", "exceedance_per_cycle": "-",
+    "wave_energy_fraction": "-", "contribution": "-", "scf": "-",
+    "section_modulus_m3": "m3", "split_omega": "rad/s", "nu0_hz": "Hz",
+    "life_dirlik_years": "year", "std_M": "N m", "max_M": "N m", "min_M": "N m",
+    "max_abs_M": "N m", "ur_s11_hog": "N m", "ur_s11_sag": "N m",
+}
+
+
+def design_unit(column: str, unit: str = "unit") -> str | None:
+    """The CSV unit of a design-load column (None: a text column), ``unit`` the unit of
+    the table's quantity, or ``"unit"``: the row's ``unit`` column (short_term.csv holds
+    M, V and w rows; its header ``td_std [unit]`` reads "in the row's unit").
+
+    Raises
+    ------
+    ValueError
+        A column this table of units does not know (a new column needs its unit here).
+    """
+    base = column[:-3] if column.endswith("_se") else column
+    if base in TEXT_COLUMNS:
+        return None
+    if base in FIXED_UNITS:
+        return FIXED_UNITS[base]
+    if base.endswith("_mpa"):
+        return "MPa"
+    if base.endswith("_hz"):
+        return "Hz"
+    if base.startswith("damage_") and base.endswith("_per_s"):
+        return "1/s"
+    if base.endswith("_per_year"):
+        return "1/year"
+    if base.startswith(("damage_", "springing_share")):
+        return "-"
+    if base == "m0":
+        return squared(unit)
+    if base in ("std", "value", "value_pos", "value_neg"):
+        return unit
+    if base.startswith(("td_", "fd_")) and base in SHORT_TERM_COLUMNS:
+        u = column_unit(base, unit)
+        return "-" if u == "1" else u
+    raise ValueError(f"design-load column {column!r} has no unit in "
+                     f"hydroelastic.loads.report.design_unit")
+
+
+def write_table(path, rows, columns, unit: str = "unit") -> Path:
+    """A CSV of dict rows with the given columns, atomically; the headers are
+    ``name [unit]`` (:func:`design_unit` with the table's quantity ``unit``)."""
+    from ..results import csv_header
+    header = [csv_header(c, design_unit(c, unit)) for c in columns]
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(columns)
+        w.writerow(header)
         for r in rows:
             w.writerow([_fmt(r.get(c, "")) for c in columns])
     return Path(path)

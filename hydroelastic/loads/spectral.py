@@ -46,7 +46,7 @@ COMPONENT_RANGE = (0.5, 3.0)
 #: the units of a transfer function's quantities, per m of wave amplitude: VBM (N.m), VSF
 #: (N) and the vertical deflection w (m; the hull girder's elastic deflection or the total,
 #: :mod:`hydroelastic.loads.deflection`)
-UNITS = {"M": "N.m", "V": "N", "w": "m"}
+UNITS = {"M": "N m", "V": "N", "w": "m"}
 
 _CACHE: dict = {}
 
@@ -60,7 +60,7 @@ class Transfer:
     omega : ndarray (n,)
         rad/s, the grid the frequency-domain reference was evaluated on.
     H : dict
-        ``H["M"]``, ``H["V"]``, ``H["w"]``: complex (n, n_sections), N.m/m, N/m and m/m.
+        ``H["M"]``, ``H["V"]``, ``H["w"]``: complex (n, n_sections), N m/m, N/m and m/m.
     x_sections : ndarray
         m.
     two_node_omega : float

@@ -411,6 +411,18 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
     return run
 
 
+def harmonic_units(column: str) -> str:
+    """The CSV unit of a column of :func:`harmonic_table` (``harmonics.csv``): ``unit``
+    for the values in the row's own unit (m for heave, rad for pitch, N m for a VBM), ""
+    for a text column."""
+    if column in ("structure", "signal", "unit"):
+        return ""
+    if column in ("lambda_over_L",) or column.endswith("_nd"):
+        return "-"
+    return {"omega": "rad/s", "wave_amplitude": "m"}.get(
+        column, "deg" if column.startswith("phase") else "unit")
+
+
 def harmonics(t, y, omega: float, n: int = 3, periods: int = 4) -> dict:
     """Mean, harmonics 1..n and peaks of a steady periodic signal over its last ``periods``
     whole periods: the least-squares fit y = c + sum_m a_m cos(m omega t + phase_m)
@@ -433,7 +445,8 @@ def harmonics(t, y, omega: float, n: int = 3, periods: int = 4) -> dict:
 
 def harmonic_table(case, run, n: int = 3, periods: int = 4) -> list[dict]:
     """Nonlinear response of a run per signal (heave, pitch, the VBM at every output
-    section): the wave amplitude A, the mean, harmonics 1..n (amplitude, phase in degrees
+    section) with its ``unit``: the wave amplitude A, the mean, harmonics 1..n (amplitude,
+    phase in degrees
     relative to the crest at midship), the peaks max and min, ``still_water`` the value at
     the start (before the waves: the still-water equilibrium the run starts from, 0 for
     a hull floating level or an FE structure, which starts undeflected) and, for the VBM
@@ -450,9 +463,11 @@ def harmonic_table(case, run, n: int = 3, periods: int = 4) -> list[dict]:
     signals += [(f"M@{section_tag(x, case.length)}", ds[f"structure.M[{j + 1}]"].values, sc["M"])
                 for j, x in enumerate(case.x_sections)]
     rows = []
+    units = dict(heave="m", pitch="rad")
     for name, y, scale in signals:
         hm = harmonics(t, y, omega, n, periods)
-        row = dict(structure=run.structure, signal=name, lambda_over_L=run.lambda_over_L,
+        row = dict(structure=run.structure, signal=name, unit=units.get(name, "N m"),
+                   lambda_over_L=run.lambda_over_L,
                    omega=omega, wave_amplitude=case.wave_amplitude, mean=hm["mean"])
         for m in range(1, n + 1):
             row[f"h{m}"], row[f"phase{m}"] = hm[f"h{m}"], hm[f"phase{m}"]

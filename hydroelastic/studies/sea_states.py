@@ -403,11 +403,14 @@ def write_loads_tables(rows, out_dir) -> list:
 
 
 def write_summary(rows, out_dir) -> Path:
-    """``sea_states.csv``: one row of :data:`SUMMARY_COLUMNS` per sea state."""
+    """``sea_states.csv``: one row of :data:`SUMMARY_COLUMNS` per sea state, headers
+    ``name [unit]``."""
+    from ..loads.report import design_unit
+    from ..results import csv_header
     path = Path(out_dir) / "sea_states.csv"
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(SUMMARY_COLUMNS)
+        w.writerow([csv_header(c, design_unit(c)) for c in SUMMARY_COLUMNS])
         for r in rows:
             w.writerow([repr(r[c]) if isinstance(r[c], float) else r[c] for c in SUMMARY_COLUMNS])
     return path
@@ -423,7 +426,7 @@ def write_series(r, out_dir, key: str | None = None) -> Path:
     stem = f"vbm_{r['name']}"
     with atomic_path(out / f"{stem}.csv") as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["time", "eta", "M_mid"])
+        w.writerow(["time [s]", "eta [m]", "M_mid [N m]"])
         w.writerows(zip(map(repr, r["time"].tolist()), map(repr, r["eta"].tolist()),
                         map(repr, r["M"].tolist())))
     sel = r["time"] >= r["t_stats_start"]
@@ -431,17 +434,17 @@ def write_series(r, out_dir, key: str | None = None) -> Path:
     attrs = {c: r[c] for c in SUMMARY_COLUMNS}
     if key is not None:
         attrs["journal_key"] = key
-    data = {"M_mid": ("time", r["M"], {"unit": "N.m", "description": "midship vertical "
+    data = {"M_mid": ("time", r["M"], {"unit": "N m", "description": "midship vertical "
                                                                     "bending moment"}),
             "eta": ("time", r["eta"], {"unit": "m", "description": "wave elevation, midship"}),
             "M_reversals": ("reversal", r["M"][sel][tp], {
-                "unit": "N.m", "description": f"turning points of M_mid for t >= "
+                "unit": "N m", "description": f"turning points of M_mid for t >= "
                                               f"{r['t_stats_start']} s (rainflow input)"}),
             "t_reversals": ("reversal", r["time"][sel][tp], {"unit": "s"})}
     coords = {"time": ("time", r["time"], {"unit": "s"})}
     if "M_all" in r:
         data["M"] = (("time", "x_section"), r["M_all"], {
-            "unit": "N.m", "description": "vertical bending moment, positive sagging"})
+            "unit": "N m", "description": "vertical bending moment, positive sagging"})
         data["V"] = (("time", "x_section"), r["V_all"], {
             "unit": "N", "description": "vertical shear force dM/dx"})
         if "w_all" in r:

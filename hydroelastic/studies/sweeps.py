@@ -235,6 +235,11 @@ def rao_units(column: str) -> str:
     return "deg" if "_phase" in column else "-"
 
 
+def convergence_units(column: str) -> str:
+    """The CSV unit of a column of :func:`convergence_table` ("" for a text column)."""
+    return {"scheme": "", "failure": "", "dt": "s"}.get(column, "-")
+
+
 def _convergence_point(case, structure, lambda_over_L, name, n, extrapolation, periods,
                        prepared) -> dict:
     """One row of the convergence table without its order: error, iterations, failure."""
