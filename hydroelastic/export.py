@@ -139,7 +139,10 @@ def exported_system(case, structure: str, lambda_over_L: float = 1.0, *, dt=None
     from hydroelastic.studies.runs import wave_system
     if structure not in ("modal", "fem"):
         raise ValueError(f"structure = {structure!r}; allowed 'modal' or 'fem'")
+    from hydroelastic.studies.database_range import check_waves
     case = resolve(case)
+    if prepared is None:          # a wave outside the database: refused before any build
+        check_waves(case, [structure], [lambda_over_L], "lambda_over_L")
     p = prepared or prepare(case, structure, build_dir=build_dir)
     omega = case.wave_frequency(lambda_over_L)
     T = 2 * math.pi / omega

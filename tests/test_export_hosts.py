@@ -204,3 +204,12 @@ def test_plain_fmpy_fem_export_and_valid_fmus(build_dir, tmp_path):
         for name in (n for n in zf.namelist() if n.endswith(".fmu")):
             zf.extract(name, tmp_path / "x")
             assert validate_fmu(str(tmp_path / "x" / name)) == [], name
+
+
+def test_wave_outside_the_database_is_not_exported(build_dir, tmp_path):
+    """Before: written (lambda/L = 0.01, 4.6 rad/s, above the database's 2.09 rad/s)."""
+    from hydroelastic.case import CaseError
+    with pytest.raises(CaseError, match=r"lambda/L = 0.01 \(4.638 rad/s\) outside the database"):
+        X.export_system("paper_barge", "modal", "ssp", tmp_path / "out", lambda_over_L=0.01,
+                        amplitude=0.1, build_dir=build_dir)
+    assert not list(tmp_path.rglob("*.ssp"))
