@@ -372,3 +372,18 @@ def test_databases_that_do_not_fit_the_case_are_refused(case, db, my_case, wamit
                                  f"exist (a database file written by import-database or "
                                  f"database)"]
 
+
+
+def test_a_grid_short_of_the_case_waves_is_named(case, wamit, tmp_path, caplog):
+    from hydroelastic.interop.wamit import import_wamit
+    import math
+    top = 2 * math.pi / 0.7       # up to 0.7 rad/s; lambda/L = 0.3 is at 0.846 rad/s
+
+    def long_only(rows):
+        return [r for r in rows if float(r[0]) == 0 or float(r[0]) >= top]
+    p = variant(wamit, tmp_path, long_only)
+    variant_3 = [r.split() for r in (tmp_path / "pb.3").read_text().splitlines()]
+    (tmp_path / "pb.3").write_text("\n".join(" ".join(r) for r in long_only(variant_3)) + "\n")
+    with caplog.at_level(logging.WARNING):
+        import_wamit(p, case, wamit / "pb_basis.csv")
+    assert "the case's waves (waves.lambda_over_L 0.3-3) need" in caplog.text

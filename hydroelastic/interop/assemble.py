@@ -179,6 +179,13 @@ def assemble_database(case, basis, *, omega, headings, added_mass, damping, exci
             if cut in msg:
                 msg = msg[:msg.index(cut)] + hint
         raise InteropError(f"imported database {source}: {msg}") from None
+    from ..hydrodynamics.database import wave_band
+    lo, hi = wave_band(case)
+    if omega[0] > lo * (1 + 1e-9) or omega[-1] < hi * (1 - 1e-9):
+        LOG.warning("imported database %s holds %.4g-%.4g rad/s; the case's waves "
+                    "(waves.lambda_over_L %g-%g) need %.4g-%.4g rad/s: the waves outside are "
+                    "refused by the commands", source, omega[0], omega[-1],
+                    case.lambda_over_L[0], case.lambda_over_L[1], lo, hi)
     if not set(names) - {"heave", "pitch"} and case.n_elastic_modes > 0:
         LOG.warning("imported database %s has rigid dofs only (%s): the Hydro FMU runs on it, "
                     "but no hydroelastic command of case %s (its structure has %d elastic "
