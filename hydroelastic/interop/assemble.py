@@ -237,8 +237,9 @@ def check_headings(case, headings, source) -> None:
     missing = [h for h in case.headings
                if not np.any(np.abs(np.angle(np.exp(1j * (have - h)))) <= 1e-6)]
     if missing:
+        def deg(hs):
+            return ", ".join(f"{math.degrees(h):g}" for h in hs)
         raise InteropError(
-            f"imported database {source}: headings {', '.join(f'{math.degrees(h):g}' for h in have)} "
-            f"deg do not include the case's {', '.join(f'{math.degrees(h):g}' for h in missing)} "
-            f"deg (hydro.headings_deg of case {case.name}); allowed: a source solved at every "
-            f"heading of the case")
+            f"imported database {source}: headings {deg(have)} deg do not include the case's "
+            f"{deg(missing)} deg (hydro.headings_deg of case {case.name}); allowed: a source "
+            f"solved at every heading of the case")
