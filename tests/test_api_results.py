@@ -122,17 +122,133 @@ def headers(path):
 
 
 def bad_headers(path):
-    """Columns of a CSV file whose header is not ``name [unit]`` (a text column such as
-    ``structure`` has the unit ``[-]``? no: text columns are named alone)."""
+    """Columns of a CSV file whose header is not ``name [unit]`` and not a text column
+    (named alone)."""
     return [h for h in headers(path) if not HEADER.match(h) and h not in TEXT_COLUMNS]
 
 
 #: columns of text (no unit): named alone
 TEXT_COLUMNS = {"structure", "name", "group", "quantity", "signal", "scheme", "failure",
-                "settled", "status", "spectrum", "unit", "kind", "level", "detail"}
+                "settled", "status", "spectrum", "unit", "kind", "level", "detail",
+                "sn_curve", "period"}
 
 
 def test_run_files_have_unit_headers(run_and_file):
     _, _, out = run_and_file
     for f in out.glob("*.csv"):
         assert not bad_headers(f), (f.name, bad_headers(f))
+
+
+def _main(argv, capsys):
+    from hydroelastic.cli import main
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.fixture(scope="module")
+def design_files(tmp_path_factory):
+    """A short sea-states run (one sea state, 300 s), a long term and a fatigue of one
+    cell: every CSV they write."""
+    from hydroelastic.cli import main
+    d = tmp_path_factory.mktemp("design")
+    sc = d / "scatter.csv"
+    # the tool's own headers: name [unit]
+    sc.write_text("Hs [m],Tp [s],heading_deg [deg],duration_s [s],name,occurrences\n"
+                  "3.0,9.2,180,300,s1,1\n")
+    assert main(["sea-states", "--scatter", str(sc), "--structure", "modal", "--out",
+                 str(d / "ss"), "--section-modulus", "30", "--processes", "1"]) == 0
+    one = d / "one.csv"
+    one.write_text("Hs [m],Tp [s],occurrences [-]\n4.0,12.0,7\n")
+    assert main(["long-term", "--scatter", str(one), "--out", str(d / "lt"),
+                 "--sea-states", str(d / "ss"), "--years", "1"]) == 0
+    assert main(["fatigue", "--scatter", str(one), "--section-modulus", "30",
+                 "--out", str(d / "fat")]) == 0
+    assert main(["modes", "--out", str(d / "modes.csv")]) == 0
+    return d
+
+
+def test_design_load_csv_headers_are_name_unit(design_files):
+    files = sorted(design_files.rglob("*.csv"))
+    names = {f.name for f in files}
+    for need in ("sea_states.csv", "vbm_s1.csv", "short_term.csv", "loads_s1.csv",
+                 "fatigue.csv", "long_term.csv", "long_term_cells.csv", "return_values.csv",
+                 "return_values_td.csv", "fatigue_cells.csv", "fatigue_life.csv",
+                 "modes.csv"):
+        assert need in names, need
+    for f in files:
+        if f.name in ("scatter.csv", "one.csv"):
+            continue
+        assert not bad_headers(f), (f.name, bad_headers(f))
+        assert "N.m" not in " ".join(headers(f)) and "[1]" not in " ".join(headers(f))
+    assert headers(design_files / "ss" / "vbm_s1.csv") == ["time [s]", "eta [m]",
+                                                           "M_mid [N m]"]
+    h = headers(design_files / "lt" / "long_term.csv")
+    assert h == ["value [N m]", "exceedance_per_cycle [-]"]
+    st = headers(design_files / "ss" / "short_term.csv")
+    assert "td_std [unit]" in st and "fd_m0 [unit2]" in st and "x_section [m]" in st
+    from hydroelastic.loads.report import design_unit
+    assert design_unit("fd_m0", "N m") == "N2 m2"
+
+
+def test_the_tools_own_tables_read_back(design_files):
+    """short_term.csv with its units reads by names (results.read_csv_rows) and the long
+    term of the sea-states folder used it (return_values_td.csv is there, above)."""
+    from hydroelastic.results import read_csv_rows
+    rows = read_csv_rows(design_files / "ss" / "short_term.csv")
+    m = [r for r in rows if r["quantity"] == "M"]
+    assert m and all(r["unit"] == "N m" for r in m) and float(m[0]["td_std"]) > 0
+    td = read_csv_rows(design_files / "lt" / "return_values_td.csv")
+    assert float(td[0]["value_pos"]) > 0
+
+
+def test_long_term_and_fatigue_refuse_a_database_missing_wave_energy(tmp_path, capsys):
+    """paper_barge's database stops at 2.09 rad/s: a Tp = 2 s sea state (omega_p 3.1
+    rad/s) lies mostly outside; refused in one line unless --partial-spectra."""
+    from hydroelastic.loads import long_term, scatter, spectral
+    sc = tmp_path / "short.csv"
+    sc.write_text("Hs,Tp,occurrences\n4.0,12.0,7\n0.5,2.0,1\n")
+    cells = scatter.read_diagram(str(sc))
+    frac = long_term.database_energy_fractions(cells, (0.05, 2.0938224))
+    assert 0.99 < frac[0] < 1.0 and frac[1] < 0.2          # 99.7 % and 11 %
+    for cmd in (["long-term"], ["fatigue", "--section-modulus", "30"]):
+        code, out, err = _main(cmd + ["--scatter", str(sc), "--out",
+                                      str(tmp_path / cmd[0])], capsys)
+        assert code == 2, (out, err)
+        assert "1 of 2 sea states (probability 0.125) have less than 99% of their wave " \
+               "energy inside the database's frequencies" in err
+        assert "--partial-spectra" in err and err.strip().count("\n") == 0
+        code, out, err = _main(cmd + ["--scatter", str(sc), "--partial-spectra", "--out",
+                                      str(tmp_path / (cmd[0] + "2"))], capsys)
+        assert code == 0, err
+    # a whole spectrum inside: the fraction is 1 within the JONSWAP normalisation
+    c = dict(Hs=4.0, Tp=12.0, gamma=3.3, spectrum="jonswap", heading_deg=180.0)
+    om = np.linspace(0.01, 20, 200001)
+    assert np.trapezoid(spectral.wave_spectrum(c)(om), om) / 1.0 == pytest.approx(1.0,
+                                                                                  rel=2e-3)
+
+
+def test_springing_split_warns_below_the_two_node_frequency(caplog):
+    from types import SimpleNamespace
+
+    from hydroelastic.loads import spectral
+    db = xr.Dataset(coords={"omega": np.linspace(0.1, 2.0, 5)})
+    with caplog.at_level("WARNING"):
+        assert not spectral.check_springing_range(db, SimpleNamespace(two_node_omega=2.5),
+                                                  0.75)
+    assert "below the wet 2-node frequency 2.5 rad/s" in caplog.text
+    assert spectral.check_springing_range(db, SimpleNamespace(two_node_omega=1.5), 0.75)
+
+
+def test_database_variables_carry_units():
+    from hydroelastic.hydrodynamics.database import load_database
+    from hydroelastic.hydrodynamics.storage import database_units
+    db = load_database(hydroelastic.load_case(CASE), "modal")
+    want = {"added_mass": "kg", "radiation_damping": "N s/m", "hydrostatic_stiffness": "N/m",
+            "excitation_force": "N/m", "added_mass_inf": "kg", "irf": "N/m", "omega": "rad/s"}
+    for name, unit in want.items():
+        assert db[name].attrs["units"] == unit, name
+    assert "exp(-i omega t)" in db["excitation_force"].attrs["complex_convention"]
+    # K in N/m: B(omega) = int K cos(omega t) dt (N s/m)
+    assert database_units(xr.Dataset({"irf": ("t", [0.0], {"units": "same as x"})}))[
+        "irf"].attrs["units"] == "N/m"

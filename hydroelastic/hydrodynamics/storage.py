@@ -70,11 +70,62 @@ def merge_complex_values(ds: xr.Dataset) -> xr.Dataset:
     return ds.drop_vars("complex")
 
 
+#: units of the database variables for dofs in m (every stations-basis dof, heave and the
+#: elastic modes of the modal basis: the basis fields phi_i are then m per m of dof):
+#: name -> (units, long name)
+UNITS = {
+    "added_mass": ("kg", "added mass A(omega)"),
+    "added_mass_inf": ("kg", "infinite-frequency added mass A_inf"),
+    "added_mass_inf_ogilvie": ("kg", "A_inf rebuilt from the IRF and A(omega) (Ogilvie)"),
+    "radiation_damping": ("N s/m", "radiation damping B(omega)"),
+    "hydrostatic_stiffness": ("N/m", "hydrostatic restoring C"),
+    "excitation_force": ("N/m", "wave excitation force per m of wave amplitude"),
+    "diffraction_force": ("N/m", "diffraction force per m of wave amplitude"),
+    "Froude_Krylov_force": ("N/m", "Froude-Krylov force per m of wave amplitude"),
+    "irf": ("N/m", "radiation impulse response K(t): F = int K v dt"),
+    "ss_B": ("1", "state-space input matrix (states in m: dx/dt = A x + B v)"),
+    "ss_C": ("N/m", "state-space output matrix (F = C x; K(t) = C exp(A t) B)"),
+    "basis_shape": ("1", "interface field phi_j(x) (m per m of dof)"),
+    "g": ("m/s2", "gravity"), "rho": ("kg/m3", "water density"),
+    "water_depth": ("m", "water depth"), "forward_speed": ("m/s", "forward speed"),
+    "time": ("s", "IRF time"), "x_basis": ("m", "x of the basis samples"),
+}
+#: the note on the variables whose unit changes with a rotation dof
+ROTATION_NOTE = ("units for dofs in m; each index of a rotation dof (pitch, in rad) adds "
+                 "a factor m (e.g. kg m for a pitch row, kg m2 for pitch-pitch)")
+
+
+def database_units(ds: xr.Dataset) -> xr.Dataset:
+    """Give the variables of a database their ``units`` and ``long_name`` where they have
+    none (:data:`UNITS`; the dof-dependent ones with :data:`ROTATION_NOTE`), in place;
+    returns ``ds``.  Called when a database is written and read, so that every file the
+    tool writes and every Dataset it loads carries them."""
+    for name, (units, long) in UNITS.items():
+        if name not in ds.variables:
+            continue
+        a = ds[name].attrs
+        if "units" not in a or a["units"].startswith("same as"):
+            a["units"] = units
+        a.setdefault("long_name", long)
+        if any(d in ds[name].dims for d in ("influenced_dof", "radiating_dof")) and \
+                name != "basis_shape":
+            a.setdefault("units_note", ROTATION_NOTE)
+        if name.endswith(("_force",)):
+            a.setdefault("complex_convention", COMPLEX_CONVENTION)
+    return ds
+
+
+#: the convention of the complex values of a database (Capytaine's; the API and the result
+#: files state phases the other way, docs/conventions.md section 2)
+COMPLEX_CONVENTION = ("Capytaine's exp(-i omega t): X stands for Re{X exp(-i omega t)}, "
+                      "phase relative to the wave crest at midship -arg X")
+
+
 def save_database(ds: xr.Dataset, path) -> Path:
     """Write a database to NetCDF (complex split into re/im; large IRFs left out)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    out = ds.copy()
+    out = database_units(ds.copy())
     if "irf" in out and out["irf"].size > MAX_IRF_VALUES_ON_DISK:
         out = out.drop_vars(["irf", "time"])
         out.attrs["irf_on_disk"] = 0
@@ -118,7 +169,7 @@ def read_database(path, *, repair: bool = True, check: bool = True) -> xr.Datase
     if missing:
         raise DatabaseError(f"database file {str(path)!r} lacks {', '.join(missing)}: not a "
                             f"hydroelastic database (format {DB_FORMAT})")
-    ds = merge_complex_values(ds)
+    ds = database_units(merge_complex_values(ds))
     if "irf" not in ds and "irf_dt" in ds.attrs:
         add_irf(ds, float(ds.attrs["irf_dt"]), float(ds.attrs["irf_duration"]),
                 tail=str(ds.attrs.get("irf_tail", "power")),

@@ -173,6 +173,22 @@ def transfer_functions(case, structure: str, database, heading: float = math.pi,
     return tr
 
 
+def check_springing_range(database, transfer, split_fraction: float) -> bool:
+    """Warn (once per call) when the database stops below the wet 2-node frequency: the
+    frequency-domain springing (the HF part above ``split_fraction`` x omega_2) then
+    misses the resonance, and the WF/HF split of the records is not checked against it.
+    Returns True when the range reaches omega_2."""
+    top = float(np.max(database["omega"].values))
+    w2 = float(transfer.two_node_omega)
+    if top >= w2:
+        return True
+    LOG.warning("the database stops at %.4g rad/s, below the wet 2-node frequency %.4g "
+                "rad/s: the spectral springing (HF above the split at %.4g rad/s) misses "
+                "the resonance; build a database to at least %.3g rad/s (hydro.omega_max)",
+                top, w2, split_fraction * w2, 1.2 * w2)
+    return False
+
+
 def wave_spectrum(state: dict):
     """S(omega) of a sea state (``spectrum`` jonswap or pm, ``Hs``, ``Tp``, ``gamma``)."""
     if state.get("spectrum", "jonswap") == "pm":

@@ -367,6 +367,7 @@ def _analysis_context(case, structure, states, database, section_modulus, sn_cur
     band = (min(r[0] for r in ranges), max(r[1] for r in ranges))
     transfer = {h: spectral.transfer_functions(case, structure, database, h, omega_range=band)
                 for h in heads}
+    spectral.check_springing_range(database, next(iter(transfer.values())), frac)
     return dict(transfer=transfer, moduli=moduli, curve=curve, scf=float(scf),
                 split_fraction=frac)
 
