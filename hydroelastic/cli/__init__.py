@@ -203,8 +203,8 @@ def main(argv=None) -> int:
             return 2
         from .faults import os_error_line
         print(f"error: {os_error_line(err, args)}", file=sys.stderr)
-        return 2 if isinstance(err, (FileNotFoundError, NotADirectoryError,
-                                     IsADirectoryError)) else 1
+        return 2 if isinstance(err, (FileNotFoundError, NotADirectoryError,     # a bad
+                                     IsADirectoryError, FileExistsError)) else 1  # path
     except (CaseError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -15,6 +15,7 @@ def cmd_modes(args) -> int:
     from ..case import resolve
     from ..structure import beam_from_case
     case = resolve(args.case)
+    out = out_file(args.out, ".csv") if args.out else None     # checked before the work
     beam = beam_from_case(case)
     n = args.n_modes
     fe = BeamFE(beam, args.elements or case.n_elements)
@@ -40,8 +41,8 @@ def cmd_modes(args) -> int:
         print(f"{k + 1:>4} {wm:14.5f} {wm / (2 * math.pi):9.4f} {wf:12.5f} "
               f"{wf / (2 * math.pi):9.4f} {rel:10.2e}")
     _wet_modes(case, n, rows)
-    if args.out:
-        print(f"wrote {write_csv(out_file(args.out, '.csv'), rows, units=_modes_unit)}")
+    if out is not None:
+        print(f"wrote {write_csv(out, rows, units=_modes_unit)}")
     return 0
 
 
@@ -108,12 +109,13 @@ def cmd_database(args) -> int:
     from ..case import resolve
     from ..hydrodynamics.database import load_database, save_database, summary
     case = resolve(args.case)
+    out = out_file(args.out, ".nc") if args.out else None     # checked before a solve
     t0 = time.perf_counter()
     ds = load_database(case, args.basis, progress=True)
     print(summary(ds))
     print(f"(loaded or built in {time.perf_counter() - t0:.1f} s)")
-    if args.out:
-        print(f"wrote {save_database(ds, out_file(args.out, '.nc'))}")
+    if out is not None:
+        print(f"wrote {save_database(ds, out)}")
     return 0
 
 

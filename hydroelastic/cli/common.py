@@ -121,7 +121,7 @@ def out_file(path, suffix: str) -> Path:
     run (:mod:`hydroelastic.cli.outlock`)."""
     from .faults import probe_out
     out = Path(path)
-    probe_out(out.parent)    # created, writable: checked before the work (cli.faults)
+    probe_out(out.parent, option=f"--out {str(out)!r}: its folder")   # created, writable
     if out.is_dir():
         raise ValueError(f"--out {str(out)!r} is a folder; give a file name ending in "
                          f"{suffix}")

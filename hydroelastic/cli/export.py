@@ -123,6 +123,7 @@ def check_system(p: Path) -> Path:
 def cmd_cosim(args) -> int:
     """Run an exported system in libcosim; optionally compare with the orchestrator."""
     args.system = str(check_system(find_system(args.system)))
+    out = out_file(args.out, ".csv") if args.out else None        # checked before the run
     signals = args.signals.split(",") if args.signals else list(COMPARED_SIGNALS)
     r = run_libcosim(args.system, signals, n_steps=args.steps, loader=args.loader)
     n = len(r["time"])
@@ -131,8 +132,7 @@ def cmd_cosim(args) -> int:
         p = Path(args.system)
         loader = "osp" if (p / OSP_FILE).is_file() or p.name == OSP_FILE else "ssp"
     print(f"libcosim ({loader} loader): {n} steps to t = {r['time'][-1]:.6g} s")
-    if args.out:
-        out = out_file(args.out, ".csv")
+    if out is not None:
         names = [k for k in r if k != "time"]
         write_xc_csv(out, r["time"], names, [r[k] for k in names])
         print(f"wrote {out}")
@@ -168,9 +168,10 @@ def cmd_cross_check(args) -> int:
 
 def cmd_fmu_table(args) -> int:
     """Variables/units tables of a case's FMUs (markdown), from their modelDescriptions."""
+    out = out_file(args.out, ".md") if args.out else None        # checked before the work
     text = fmu_table(default_fmus(args.case, args.build_dir))
-    if args.out:
-        write_text(out_file(args.out, ".md"), text)
+    if out is not None:
+        write_text(out, text)
         print(f"wrote {args.out}")
     else:
         print(text)
