@@ -387,3 +387,20 @@ def test_a_grid_short_of_the_case_waves_is_named(case, wamit, tmp_path, caplog):
     with caplog.at_level(logging.WARNING):
         import_wamit(p, case, wamit / "pb_basis.csv")
     assert "the case's waves (waves.lambda_over_L 0.3-3) need" in caplog.text
+
+
+def test_files_that_are_not_our_databases(db, wamit, tmp_path, capsys):
+    """A WAMIT file, a folder, a plain Capytaine file given to --database: one line each,
+    exit 2, naming what to do (import it first)."""
+    from hydroelastic.cli import main
+    cpt = capytaine_file(db, tmp_path / "plain.nc")
+    for path, needle in ((wamit / "pb.1", "could not be read: "),
+                         (wamit, "is a folder (a database file"),
+                         (cpt, "lacks added_mass_inf: not a hydroelastic database")):
+        code = main(["reference", "--structure", "modal", "--database", str(path),
+                     "--out", str(tmp_path / "o")])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and needle in err[0], err
+        if path != wamit:
+            assert err[0].endswith("a WAMIT or Capytaine file is imported first (hydroelastic "
+                                   "import-database --wamit PREFIX | --capytaine FILE)")

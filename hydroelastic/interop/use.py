@@ -28,6 +28,9 @@ from pathlib import Path
 import numpy as np
 
 LOG = logging.getLogger(__name__)
+#: what a file that is not a database of ours wants
+IMPORT_HINT = ("a WAMIT or Capytaine file is imported first (hydroelastic import-database "
+               "--wamit PREFIX | --capytaine FILE)")
 
 
 def with_database(case, path):
@@ -37,7 +40,8 @@ def with_database(case, path):
     case = resolve(case)
     p = Path(path).expanduser()
     if not p.is_file():
-        raise FileNotFoundError(f"--database {str(path)!r} does not exist (a database file "
+        what = "is a folder" if p.is_dir() else "does not exist"
+        raise FileNotFoundError(f"--database {str(path)!r} {what} (a database file "
                                 f"written by import-database or database)")
     return dataclasses.replace(case, database=str(p.resolve()))
 
@@ -68,7 +72,10 @@ def database_for_case(case, basis_kind: str):
     from .basis import InteropError
     path = Path(case.database)
     where = f"database {path.name}"
-    ds = read_database(path)
+    try:
+        ds = read_database(path)
+    except DatabaseError as err:
+        raise DatabaseError(f"{err}; {IMPORT_HINT}") from None
     a = ds.attrs
     kind = str(a.get("basis_kind"))
     if kind != basis_kind:
@@ -123,5 +130,5 @@ def frequency_range(case) -> tuple[float, float, str]:
     except Exception as err:  # noqa: BLE001 - one line naming the file
         raise DatabaseError(f"database file {str(path)!r} could not be read: "
                             f"{str(err).splitlines()[0] if str(err) else type(err).__name__}"
-                            ) from None
+                            f"; {IMPORT_HINT}") from None
     return float(np.min(om)), float(np.max(om)), f"the database {path.name}"
