@@ -404,3 +404,23 @@ def test_files_that_are_not_our_databases(db, wamit, tmp_path, capsys):
         if path != wamit:
             assert err[0].endswith("a WAMIT or Capytaine file is imported first (hydroelastic "
                                    "import-database --wamit PREFIX | --capytaine FILE)")
+
+
+def test_own_case_with_imported_database_exports_to_plain_fmpy(my_case, tmp_path):
+    """The chain from a case file of our own with an imported database to a third-party
+    host: export-system, then plain fmpy.ssp.simulate_ssp equals the project's run."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    from hydroelastic import export as X
+    from orchestrator.cosim import compare
+    w = X.export_system(my_case / "my.toml", "modal", "ssp", tmp_path, lambda_over_L=0.8,
+                        n_steps=300)
+    s = w["system"]
+    assert s.name.startswith("my_barge_modal")
+    h, n = s.step_size, s.n_steps
+    res = simulate_ssp(str(w["ssp"]), stop_time=n * h, step_size=h)
+    got = {"time": res["time"][:n] + h}
+    got.update({k: np.asarray(res[k][:n], float) for k in res.dtype.names if k != "time"})
+    c = compare(got, X.run_jacobi(s, n_steps=n))
+    print(f"\nmy_barge (imported database) plain simulate_ssp vs project: {c['max_rel']:.3e}")
+    assert c["max_rel"] <= 1e-9, c
