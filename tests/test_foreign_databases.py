@@ -240,11 +240,13 @@ def test_summary_says_what_is_in_the_file(case, db, wamit, tmp_path):
     text = summary(import_wamit(wamit / "pb", case, wamit / "pb_basis.csv"))
     assert "imported from WAMIT" in text and "mesh: not in the file (solved by WAMIT" in text
     assert "A_inf from the source, hydrostatics from the source" in text
+    assert "  A_inf: the source's omega = inf (" in text
     for bad in ("None", "nan", "lid:", "Capytaine", "+ omega = inf", "solve time"):
         assert bad not in text, (bad, text)
     text = summary(import_capytaine(capytaine_file(db, tmp_path / "n.nc", with_inf=False), case,
                                     wamit / "pb_basis.csv"))
     assert "A_inf fitted to Ogilvie's relation (none in the source)" in text
+    assert "  A_inf: fitted to Ogilvie's relation (none in the source) (" in text
     assert "None" not in text and "nan" not in text
 
 

@@ -273,7 +273,7 @@ def summary(ds: xr.Dataset) -> str:
         f"  Ogilvie check {a.get('ogilvie_omega_range')} rad/s: added mass "
         f"{100 * float(a.get('ogilvie_error_added_mass', np.nan)):.2f} %, damping "
         f"{100 * float(a.get('ogilvie_error_damping', np.nan)):.2f} %",
-        f"  A_inf: {a.get('added_mass_inf_source', 'omega_inf_solve')}"
+        f"  A_inf: {_inf_source(a, imported)}"
         + (f" ({a['added_mass_inf_reason']})" if "added_mass_inf_reason" in a else "")
         + f"; fitted to Ogilvie's relation differs from the omega = inf solve by at most "
         f"{100 * float(a.get('added_mass_inf_ogilvie_rel_diff', np.nan)):.2f} % (diagonal)",
@@ -288,6 +288,15 @@ def summary(ds: xr.Dataset) -> str:
     for n, ai, ci in zip(names, Ainf, C):
         lines.append(f"  {n:<14s} {ai:14.6g} {ci:14.6g}")
     return "\n".join(lines)
+
+
+def _inf_source(a: dict, imported: bool) -> str:
+    """Where the A_inf used comes from (an imported database: the source's, or fitted)."""
+    src = str(a.get("added_mass_inf_source", "omega_inf_solve"))
+    if imported and src == "omega_inf_solve":
+        return ("the source's omega = inf" if a.get("import_added_mass_inf") == "from the source"
+                else "fitted to Ogilvie's relation (none in the source)")
+    return src
 
 
 def _attrs_of(path: Path) -> dict:
