@@ -34,7 +34,7 @@ from .case_checks import (CaseError, DEFLECTIONS, EXTRAPOLATE, MAX_CASE_BYTES,
                           integer, lid_setting, mesh_digest, mesh_path, number, number_list,
                           segments_csv, show, string, type_name)
 from .dispersion import frequency_from_wavelength, wavenumber
-from .hull_checks import check_mesh_hull, check_tables, check_trim
+from .hull_checks import check_mesh_hull, check_tables, check_trim, check_units
 
 LOG = logging.getLogger(__name__)
 
@@ -291,6 +291,7 @@ def from_dict(data: dict, base_dir: Path = CASES_DIR, source: str = "") -> Case:
                 extra={"loads": _loads(data["loads"], len(structure["x_sections"]))}
                 if "loads" in data else {})
     check_case(case)
+    check_units(case)              # rho, g in SI
     check_tables(case)             # x/L for metres, before the covering rule
     if isinstance(case.mass, Table):
         check_covers(case.mass, "mass", case, mass_options["extrapolate"])

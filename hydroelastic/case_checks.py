@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .csv_columns import csv_column, csv_dict_rows  # noqa: F401 (the readers' headers)
+
 LOG = logging.getLogger(__name__)
 
 
@@ -73,13 +75,7 @@ MESH_FORMATS = {"hydrostar": (".hst",), "hst": (".hst",), "nemoh": (".mar", ".da
 EXTRAPOLATE = ("none", "constant")
 #: the CSV columns of a segmented-model mass table
 SEGMENT_COLUMNS = ("mass_kg", "x_fwd_cut_m")
-#: the unit of each CSV column a reader knows without a unit in its name (the scatter files)
-COLUMN_UNITS = {"Hs": "m", "Tp": "s", "Tz": "s", "gamma": "-", "occurrences": "-",
-                "probability": "-", "weight": "-", "n_seeds": "-", "seed": "-"}
-#: other spellings of the units in a ``name [unit]`` header
-UNIT_SPELLINGS = {"deg": "deg", "degree": "deg", "degrees": "deg", "s": "s", "sec": "s",
-                  "second": "s", "seconds": "s", "m": "m", "kg": "kg", "kn": "kn",
-                  "knot": "kn", "knots": "kn", "kt": "kn", "-": "-", "": "-", "1": "-"}
+
 
 
 # --- messages ----------------------------------------------------------------------
@@ -339,34 +335,6 @@ def segments_csv(value, base_dir) -> tuple[Path, list, list]:
     return path, out["mass_kg"], out["x_fwd_cut_m"]
 
 
-def csv_column(header, known) -> str:
-    """The reader's name of a CSV header cell ``known`` to it, for the project's ``name
-    [unit]`` headers: ``Hs [m]`` -> ``Hs``, ``mass [kg]`` -> ``mass_kg``, ``heading
-    [deg]`` -> ``heading_deg`` (units of :data:`COLUMN_UNITS` or the name's ``_unit``
-    suffix); anything else stripped and unchanged (a wrong unit, ``Hs [ft]``, is then an
-    unknown or missing column of the reader's message)."""
-    if not isinstance(header, str):
-        return header
-    text = header.strip()
-    m = re.fullmatch(r"(.*?)\s*\[\s*([^\]]*?)\s*\]", text)
-    if not m:
-        return text
-    name, unit = m.group(1).strip(), UNIT_SPELLINGS.get(m.group(2).lower(), m.group(2))
-    for cand in (f"{name}_{unit}", name):
-        want = COLUMN_UNITS.get(cand, cand.rsplit("_", 1)[-1] if "_" in cand else None)
-        if cand in known and want == unit:
-            return cand
-    return text
-
-
-def csv_dict_rows(text: str, known) -> list[dict]:
-    """The rows of a CSV text as dicts keyed by :func:`csv_column` of the header (a
-    UTF-8 byte-order mark ignored)."""
-    reader = csv.DictReader(io.StringIO(text.removeprefix("\ufeff")))
-    rows = list(reader)
-    return [{csv_column(k, known): v for k, v in r.items()} for r in rows]
-
-
 @contextlib.contextmanager
 def quiet_mesh_reader():
     """Silence Capytaine's mesh reader, which logs the lines it ignores (file contents)."""
@@ -520,36 +488,6 @@ def _check_waves(case) -> None:
         raise CaseError(f"waves.lambda_over_L = {lol} spans wave frequencies {lo:.4g} to "
                         f"{hi:.4g} rad/s; allowed: inside the BEM grid hydro.omega_min = "
                         f"{case.omega_min} to hydro.omega_max = {case.omega_max} rad/s")
-
-
-def _lambda_of(case, omega: float) -> float:
-    from .dispersion import wavelength_from_frequency
-    return wavelength_from_frequency(omega, case.g, case.depth) / case.length
-
-
-def check_wave_lengths(case, lambdas, name: str = "lambda_over_L", omega_range=None,
-                       grid: str = "the BEM grid") -> None:
-    """Waves of lengths ``lambdas`` (lambda / L) must lie inside the database's frequency
-    range ``omega_range`` (default [hydro.omega_min, hydro.omega_max]): refused before
-    any solve, named by lambda/L, with the lambda/L range that is allowed.  ``name`` is
-    the option or key the user wrote, ``grid`` what the range is."""
-    lo, hi = (case.omega_min, case.omega_max) if omega_range is None else omega_range
-    tol = 1e-9
-    bad = [(float(v), case.wave_frequency(float(v))) for v in lambdas]
-    bad = [(v, w) for v, w in bad if not lo * (1 - tol) <= w <= hi * (1 + tol)]
-    if not bad:
-        return
-    longest, shortest = _lambda_of(case, lo), _lambda_of(case, hi)
-    first = math.ceil(shortest * 1e4 * (1 + 1e-12)) / 1e4     # rounded inward
-    last = math.floor(longest * 1e4 * (1 - 1e-12)) / 1e4
-    shown = ", ".join(f"{v:.4g} ({w:.4g} rad/s)" for v, w in bad[:3]) + \
-        (f" and {len(bad) - 3} more" if len(bad) > 3 else "")
-    top = (f"hydro.omega_max = {hi:.4g}" if hi >= case.omega_max * (1 - tol) else
-           f"{hi:.4g}, where the panels stop resolving the waves (hydro.omega_max = "
-           f"{case.omega_max:g})")
-    raise CaseError(f"{name}: lambda/L = {shown} outside {grid} of case {case.name}, "
-                    f"hydro.omega_min = {lo:.4g} to {top} rad/s; allowed: lambda/L from "
-                    f"{first:g} to {last:g}, or widen hydro.omega_min / hydro.omega_max")
 
 
 def check_covers(table, name: str, case, extrapolate: str) -> None:

@@ -84,6 +84,24 @@ def check_tables(case) -> None:
                 raise CaseError(hint)
 
 
+#: the water density (kg/m3) and gravity (m/s2) a case may give
+RHO_RANGE, G_RANGE = (500.0, 2000.0), (9.0, 10.5)
+
+
+def check_units(case) -> None:
+    """environment.rho and environment.g in SI, with the slip a value outside suggests."""
+    for key, v, (lo, hi), slips in (
+            ("environment.rho", case.rho, RHO_RANGE,
+             {1e-3: "t/m3 for kg/m3 (x 1000)", 1.94e-3 / 1.025: "slug/ft3 for kg/m3"}),
+            ("environment.g", case.g, G_RANGE, {3.28084: "ft/s2 for m/s2"})):
+        if not lo <= v <= hi:
+            hint = unit_hint(v / (1025.0 if key.endswith("rho") else 9.81),
+                             f"{key} = {v:g}", slips)
+            raise CaseError(f"{key} = {v:g}" + (f": {hint.split(': ', 1)[1]}" if hint else "")
+                            + f"; allowed: {lo:g} to {hi:g} "
+                            f"({'kg/m3' if key.endswith('rho') else 'm/s2'}, SI units)")
+
+
 def _vertex_ids(points: np.ndarray, scale: float) -> np.ndarray:
     """Ids of the vertices of (n, 3) points, merged within 1e-6 of ``scale``."""
     q = np.round(points / (1e-6 * scale)).astype(np.int64)
@@ -145,6 +163,11 @@ def check_mesh_hull(case) -> None:
     half = max(abs(lo[1]), abs(hi[1]))
     if min(abs(lo[1]), abs(hi[1])) < 1e-3 * half:
         side = "y >= 0" if abs(lo[1]) < abs(hi[1]) else "y <= 0"
+        if not s["open_on_centre"]:          # closed: a whole hull beside y = 0
+            raise CaseError(
+                f"{name}: the hull lies at {side} (y from {lo[1]:.4g} to {hi[1]:.4g} m), "
+                f"closed: a whole hull beside its centreplane; allowed: the centreplane "
+                f"at y = 0 (the waves, the symmetry and the lid assume it)")
         raise CaseError(
             f"{name}: the mesh covers only {side} (a half hull, |y| up to {half:.4g} m), "
             f"read as the whole hull without the {case.mesh_format} symmetry flag: the "

@@ -122,6 +122,20 @@ def test_millimetres_taken_for_metres_are_named(tmp_path):
     assert ok.x_fore == pytest.approx(L)
 
 
+def test_a_whole_hull_beside_its_centreplane_is_not_called_a_half(tmp_path):
+    v, f = box()
+    write_hst(tmp_path / "hull.hst", v + np.array([0.0, B / 2, 0.0]), f)
+    refused(tmp_path, case_text(), "the hull lies at y >= 0 (y from 0 to 20 m), closed",
+            "allowed: the centreplane at y = 0")
+
+
+@pytest.mark.parametrize("env, words", [
+    ("rho = 1.025", ["environment.rho = 1.025: t/m3 for kg/m3 (x 1000)?", "500 to 2000"]),
+    ("g = 32.17", ["environment.g = 32.17: ft/s2 for m/s2?", "9 to 10.5 (m/s2"])])
+def test_rho_and_g_in_other_units_are_named(full, env, words):
+    refused(full, case_text(extra=f"[environment]\n{env}\n"), *words)
+
+
 @pytest.mark.parametrize("key, value, words", [
     ("breadth", 30.0, ["waterline breadth is 20 m", "hull.breadth = 30 m"]),
     ("draft", 8.0, ["deepest point below z = 0 is 5 m", "hull.draft = 8 m"]),
@@ -283,3 +297,66 @@ def test_amplitude_obeys_the_breaking_limit_of_steepness(barge, tmp_path, capsys
     code, out, err = _main(["reference", "--case", str(barge), "--out", str(tmp_path / "a")],
                            capsys)
     assert code == 2 and "waves.amplitude = 7 m gives H/lambda = 0.163" in err, err
+
+
+# --- 2. every BEM solve announced; a singular stations A_inf refused before it ----------
+
+class _Stop(Exception):
+    pass
+
+
+def _no_solve(*args, **kw):
+    raise _Stop("the solve would start here")
+
+
+def test_a_solve_is_announced_with_why_where_and_the_estimate(barge, tmp_path, capsys,
+                                                            caplog, monkeypatch):
+    import json
+    import xarray as xr
+    from hydroelastic.hydrodynamics import database as dbm
+    from hydroelastic.structure import basis_from_case
+    monkeypatch.setattr("hydroelastic.hydrodynamics.bem.solve", _no_solve)
+    case = resolve(barge)
+    fields = dbm.key_fields(case, basis_from_case(case, "modal"))
+    fields["case"]["omega_min"] = 0.1                  # a database stored for omega_min 0.1
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    xr.Dataset(attrs={"database_key": "0123456789abcdef",
+                      "database_fields": json.dumps(fields)}).to_netcdf(
+        cache / "paper_barge_modal_0123456789abcdef.nc")
+    barge.write_text(barge.read_text().replace("lambda_over_L = [0.3, 1.2, 4]",
+                                               "lambda_over_L = [0.4, 1.2, 4]"))
+    code, out, err = _main(["database", "--case", str(barge), "--basis", "modal"], capsys)
+    assert code == 1 and "the solve would start here" in err
+    lines = [r.getMessage() for r in caplog.records
+             if r.name == "hydroelastic.hydrodynamics.prebuild"]
+    assert len(lines) == 1, lines
+    msg = lines[0]
+    for words in ("paper_barge: BEM solve of the modal database: no stored database has "
+                  "this key", "paper_barge_modal_0123456789abcdef.nc differs in "
+                  "case.omega_min 0.1 -> 0.05, case.shortest_wave_over_L 0.3 -> 0.4",
+                  "8 dofs x 60 frequencies", "728 hull + 464 lid panels", "estimated ",
+                  f"written to {cache}/paper_barge_modal_"):
+        assert words in msg, (words, msg)
+    from hydroelastic.hydrodynamics.prebuild import estimate_seconds
+    assert 20 < estimate_seconds(1192, 60, 9, False) < 120     # shipped: 52 s measured
+
+
+def test_a_stations_basis_with_panels_as_long_as_the_stations_is_refused_before_the_solve(
+        tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("HYDROELASTIC_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr("hydroelastic.hydrodynamics.bem.solve", _no_solve)
+    text = (CASES_DIR / "paper_barge.toml").read_text().replace('name = "paper_barge"',
+                                                                'name = "aliased"')
+    path = tmp_path / "aliased.toml"
+    path.write_text(text.replace("panel_size = 5.0 ", "panel_size = 7.165"))   # = L / 40
+    code, out, err = _main(["database", "--case", str(path), "--basis", "stations"], capsys)
+    assert code == 2, err
+    line = err.strip().splitlines()[-1]
+    for words in ("error: structure.n_elements = 40: the stations basis' 41 hat functions, "
+                  "7.165 m apart", "A_inf would come out singular", "hydro.panel_size <= "
+                  "3.58 m", "structure.n_elements <= "):
+        assert words in line, (words, line)
+    path.write_text(text.replace("panel_size = 5.0 ", "panel_size = 6.0"))     # fine
+    code, out, err = _main(["database", "--case", str(path), "--basis", "stations"], capsys)
+    assert code == 1 and "the solve would start here" in err

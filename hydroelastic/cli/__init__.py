@@ -169,6 +169,8 @@ def main(argv=None) -> int:
     level = logging.ERROR if args.quiet else logging.INFO if args.verbose else logging.WARNING
     logging.basicConfig(level=level,
                         format="%(levelname)s %(name)s: %(message)s")
+    if not args.quiet:          # every BEM solve is announced before it starts
+        logging.getLogger("hydroelastic.hydrodynamics.prebuild").setLevel(logging.INFO)
     from orchestrator import interrupt
     from orchestrator.master import MasterError
 

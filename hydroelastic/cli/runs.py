@@ -189,6 +189,10 @@ def cmd_convergence(args) -> int:
     """Error of the midship VBM against the frequency domain: scheme x dt, observed order."""
     from ..studies.journal import Journal
     from ..studies.sweeps import convergence_table, convergence_units
+    from ..case import resolve
+    from ..studies.database_range import check_waves
+    check_waves(resolve(args.case), [args.structure], [args.lambda_over_L],
+                f"--lambda-over-L {args.lambda_over_L:g}")           # before any solve
     out = None if args.out is None else out_file(args.out, ".csv")
     journal = None if out is None else Journal(out.with_suffix(".jsonl"), resume=args.resume)
     rows = convergence_table(args.case, args.structure, args.lambda_over_L,

@@ -171,6 +171,15 @@ def database_key(case, basis, *, coarse=False, omegas=None, panel_size=None,
     ``signature``: the basis signature to key on (default ``basis.signature()``; see
     :func:`basis_matches`).
     """
+    blob = key_fields(case, basis, coarse=coarse, omegas=omegas, panel_size=panel_size,
+                      capytaine=capytaine, signature=signature)
+    return hashlib.sha256(json.dumps(blob, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def key_fields(case, basis, *, coarse=False, omegas=None, panel_size=None,
+               capytaine: str | None = None, signature: str | None = None) -> dict:
+    """What :func:`database_key` hashes (stored as the ``database_fields`` attribute, so
+    that a later solve can say what changed: :mod:`.prebuild`)."""
     blob = {"format": DB_FORMAT, "basis": signature or basis.signature(),
             "case": _hydro_fields(case, omegas is not None, panel_size is not None),
             "basis_kind": basis.kind, "coarse": bool(coarse),
@@ -183,7 +192,7 @@ def database_key(case, basis, *, coarse=False, omegas=None, panel_size=None,
     if math.isfinite(case.depth):     # k h >= DEEP_ABOVE_KH solved in deep water
         from .bem import DEEP_ABOVE_KH
         blob["deep_above_kh"] = DEEP_ABOVE_KH
-    return hashlib.sha256(json.dumps(blob, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    return json.loads(json.dumps(blob, default=str))
 
 
 def build_plan(case, *, coarse=False, omegas=None, panel_size=None):
@@ -273,7 +282,7 @@ def check_for_database(case, *, coarse: bool = False, omegas=None, panel_size=No
 
 def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=None,
                    progress: bool = True, omegas=None, panel_size: float | None = None,
-                   basis=None) -> xr.Dataset:
+                   basis=None, reason: str = "build_database called") -> xr.Dataset:
     """Solve the BEM problems of a case and interface basis into a database.
 
     Parameters
@@ -293,6 +302,9 @@ def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=Non
         Panel size (m) instead of ``case.panel_size`` (for a mesh file: the lid's).
     basis : InterfaceBasis, optional
         Use this basis instead of ``basis_from_case(case, basis_kind)``.
+    reason : str
+        Why the database is solved, for the announcement before the solve
+        (:func:`~hydroelastic.hydrodynamics.prebuild.announce`).
 
     Returns
     -------
@@ -318,8 +330,11 @@ def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=Non
     else:
         grid = np.sort(np.asarray(omegas, dtype=float))
     x_ref = case.length / 2
-    LOG.info("building %s/%s database (key %s): %d dofs, %d frequencies %.3g-%.3g rad/s",
-             case.name, basis_kind, key, basis.n_dof, grid.size, grid[0], grid[-1])
+    from .prebuild import announce, check_stations_rank
+    check_stations_rank(case, basis, hull)      # a singular A_inf: refused before the solve
+    announce(case, basis, hull, grid, reason, None if cache_dir is False else (
+        Path(cache_dir) if cache_dir is not None else default_cache_dir())
+        / f"{case.name}_{basis_kind}_{key}.nc")
     ds, A_inf, timing = bem.solve(hull, basis, grid, case.headings, rho=case.rho, g=case.g,
                                   depth=case.depth, x_ref=x_ref, progress=progress)
     dims2 = ("influenced_dof", "radiating_dof")
@@ -338,6 +353,8 @@ def build_database(case, basis_kind: str, *, coarse: bool = False, cache_dir=Non
         "title": f"hydrodynamic database of {case.name} ({basis_kind} basis)",
         "database_format": DB_FORMAT,
         "database_key": key,
+        "database_fields": json.dumps(key_fields(case, basis, coarse=coarse, omegas=omegas,
+                                                 panel_size=panel_size), sort_keys=True),
         "case_name": case.name,
         "case_key": case.key(),
         "coarse": int(bool(coarse)),
@@ -553,9 +570,11 @@ def load_database(case, basis_kind: str, *, cache_dir=None, build: bool = True,
         raise DatabaseError(
             f"no database for case {case.name!r}, basis {basis_kind!r} (key {key}) in "
             f"{', '.join(str(p) for p in candidates)}; build it with build_database()")
-    LOG.info("no stored database for %s/%s (key %s): building", case.name, basis_kind, key)
+    from .prebuild import solve_reason
+    why = solve_reason(case, basis_kind, key, key_fields(case, basis, coarse=coarse),
+                       [candidates[0], d])
     return build_database(case, basis_kind, coarse=coarse, cache_dir=d, progress=progress,
-                          basis=basis)
+                          basis=basis, reason=why)
 
 
 def rebuild_shipped(case_name: str = "paper_barge", kinds=("modal", "stations"),

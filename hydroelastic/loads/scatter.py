@@ -89,7 +89,7 @@ def _rows(path: Path):
     text = path.read_text(encoding="utf-8-sig", errors="replace")
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     reader = csv.DictReader(io.StringIO("\n".join(lines)))
-    from ..case_checks import csv_column
+    from ..csv_columns import csv_column
     known = ("Hs", "Tp", "Tz", "occurrences", "probability", *OPTIONAL)
     reader.fieldnames = [csv_column(c, known) for c in (reader.fieldnames or [])]
     rows = list(reader)                   # "Hs [m]" headers read as Hs

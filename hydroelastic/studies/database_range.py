@@ -9,13 +9,44 @@ hydro.omega_max, for a box capped where its panels stop resolving the waves).
 from __future__ import annotations
 
 import logging
+import math
 
 import xarray as xr
 
 from ..case import basis_of
-from ..case_checks import check_wave_lengths
+from ..case_checks import CaseError
 
 LOG = logging.getLogger(__name__)
+
+
+def _lambda_of(case, omega: float) -> float:
+    from ..dispersion import wavelength_from_frequency
+    return wavelength_from_frequency(omega, case.g, case.depth) / case.length
+
+
+def check_wave_lengths(case, lambdas, name: str = "lambda_over_L", omega_range=None,
+                       grid: str = "the BEM grid") -> None:
+    """Waves of lengths ``lambdas`` (lambda / L) must lie inside the database's frequency
+    range ``omega_range`` (default [hydro.omega_min, hydro.omega_max]): refused before
+    any solve, named by lambda/L, with the lambda/L range that is allowed.  ``name`` is
+    the option or key the user wrote, ``grid`` what the range is."""
+    lo, hi = (case.omega_min, case.omega_max) if omega_range is None else omega_range
+    tol = 1e-9
+    bad = [(float(v), case.wave_frequency(float(v))) for v in lambdas]
+    bad = [(v, w) for v, w in bad if not lo * (1 - tol) <= w <= hi * (1 + tol)]
+    if not bad:
+        return
+    longest, shortest = _lambda_of(case, lo), _lambda_of(case, hi)
+    first = math.ceil(shortest * 1e4 * (1 + 1e-12)) / 1e4     # rounded inward
+    last = math.floor(longest * 1e4 * (1 - 1e-12)) / 1e4
+    shown = ", ".join(f"{v:.4g} ({w:.4g} rad/s)" for v, w in bad[:3]) + \
+        (f" and {len(bad) - 3} more" if len(bad) > 3 else "")
+    top = (f"hydro.omega_max = {hi:.4g}" if hi >= case.omega_max * (1 - tol) else
+           f"{hi:.4g}, where the panels stop resolving the waves (hydro.omega_max = "
+           f"{case.omega_max:g})")
+    raise CaseError(f"{name}: lambda/L = {shown} outside {grid} of case {case.name}, "
+                    f"hydro.omega_min = {lo:.4g} to {top} rad/s; allowed: lambda/L from "
+                    f"{first:g} to {last:g}, or widen hydro.omega_min / hydro.omega_max")
 
 
 def database_range(case, basis_kind: str, coarse: bool = False) -> tuple[float, float, str]:

@@ -59,7 +59,7 @@ def prepare(case, structure: str, build_dir=None, force: bool = False,
     if not force and key in _CACHE and _CACHE[key].structure_fmu.is_file() \
             and _CACHE[key].hydro_fmu.is_file():
         return _CACHE[key]
-    db = load_database(case, basis, progress=False, coarse=coarse)
+    db = load_database(case, basis, coarse=coarse)     # a solve: announced, with its bar
     p = PreparedCase(case=case, structure=structure, basis=basis, database=db,
                      structure_fmu=build_structure_fmu(case, structure, out, basis, db, force),
                      hydro_fmu=build_hydro_fmu(case, basis, out, db, force),

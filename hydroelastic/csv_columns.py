@@ -1,0 +1,45 @@
+"""CSV headers as the readers take them: the project's ``name [unit]`` headers
+(docs/conventions.md) are the same columns as the readers' plain names, ``Hs [m]`` is
+``Hs``, ``mass [kg]`` is ``mass_kg``, ``heading [deg]`` is ``heading_deg``; a UTF-8
+byte-order mark (Excel, Notepad) is ignored."""
+from __future__ import annotations
+
+import csv
+import io
+import re
+
+#: the unit of each CSV column a reader knows without a unit in its name (the scatter files)
+COLUMN_UNITS = {"Hs": "m", "Tp": "s", "Tz": "s", "gamma": "-", "occurrences": "-",
+                "probability": "-", "weight": "-", "n_seeds": "-", "seed": "-"}
+#: other spellings of the units in a ``name [unit]`` header
+UNIT_SPELLINGS = {"deg": "deg", "degree": "deg", "degrees": "deg", "s": "s", "sec": "s",
+                  "second": "s", "seconds": "s", "m": "m", "kg": "kg", "kn": "kn",
+                  "knot": "kn", "knots": "kn", "kt": "kn", "-": "-", "": "-", "1": "-"}
+
+
+def csv_column(header, known) -> str:
+    """The reader's name of a CSV header cell ``known`` to it, for the project's ``name
+    [unit]`` headers: ``Hs [m]`` -> ``Hs``, ``mass [kg]`` -> ``mass_kg``, ``heading
+    [deg]`` -> ``heading_deg`` (units of :data:`COLUMN_UNITS` or the name's ``_unit``
+    suffix); anything else stripped and unchanged (a wrong unit, ``Hs [ft]``, is then an
+    unknown or missing column of the reader's message)."""
+    if not isinstance(header, str):
+        return header
+    text = header.strip()
+    m = re.fullmatch(r"(.*?)\s*\[\s*([^\]]*?)\s*\]", text)
+    if not m:
+        return text
+    name, unit = m.group(1).strip(), UNIT_SPELLINGS.get(m.group(2).lower(), m.group(2))
+    for cand in (f"{name}_{unit}", name):
+        want = COLUMN_UNITS.get(cand, cand.rsplit("_", 1)[-1] if "_" in cand else None)
+        if cand in known and want == unit:
+            return cand
+    return text
+
+
+def csv_dict_rows(text: str, known) -> list[dict]:
+    """The rows of a CSV text as dicts keyed by :func:`csv_column` of the header (a
+    UTF-8 byte-order mark ignored)."""
+    reader = csv.DictReader(io.StringIO(text.removeprefix("\ufeff")))
+    rows = list(reader)
+    return [{csv_column(k, known): v for k, v in r.items()} for r in rows]
