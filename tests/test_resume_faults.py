@@ -108,7 +108,8 @@ def test_sea_states_resume_with_another_dt_then_plain_resume_is_the_plain_run(
         assert (ds["M"].values == ref["M"].values).all()
 
 
-@pytest.mark.parametrize("damage", ["nc missing", "csv missing", "nc truncated", "nc of another run"])
+@pytest.mark.parametrize("damage", ["nc missing", "csv missing", "nc truncated",
+                                    "nc of another run"])
 def test_sea_states_resume_reruns_a_point_whose_files_are_not_its_own(
         tmp_path, capsys, caplog, scatter, sea_whole, damage):
     out = tmp_path / "out"

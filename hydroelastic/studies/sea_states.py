@@ -296,8 +296,10 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
     figures) are written as soon as it finishes, its summary goes to the journal
     ``sea_states.jsonl``; ``sea_states.csv``, ``short_term.csv`` (and
     ``short_term_seeds.csv``, ``fatigue.csv``) are written at the end.  ``resume``
-    skips the records already in the journal (their series are read back from their
-    ``.nc`` and analysed again, so changed fatigue options apply).  Section moduli
+    skips the records already in the journal whose series files are theirs (the
+    ``.nc``'s ``journal_key`` is the record's key, :func:`series_belongs`; any other
+    runs again): their series are read back and analysed again, so changed fatigue
+    options apply.  Section moduli
     (``section_modulus``: :func:`hydroelastic.loads.fatigue.section_moduli`, else the
     case's ``[loads] section_modulus_m3``) switch on the fatigue rows with the S-N curve
     ``sn_curve`` and the stress concentration factor ``scf`` (None: the case's
