@@ -31,15 +31,18 @@ def atomic_path(path):
         yield tmp
         os.replace(tmp, path)
     except BaseException as err:
+        fs = None
+        if isinstance(err, Exception) and not isinstance(err, OSError):
+            try:                 # asked while the partial file still takes its space
+                probe_folder(path.parent)
+            except OSError as probe_err:
+                fs = probe_err
         with contextlib.suppress(OSError):
             tmp.unlink()
+        if fs is not None:
+            raise OSError(fs.errno, fs.strerror, str(path)) from err
         if isinstance(err, OSError) and err.filename is None:    # a write(): name the file
             raise OSError(err.errno, err.strerror, str(path)) from err
-        if isinstance(err, Exception) and not isinstance(err, OSError):
-            try:
-                probe_folder(path.parent)
-            except OSError as fs:
-                raise OSError(fs.errno, fs.strerror, str(path)) from err
         raise
 
 

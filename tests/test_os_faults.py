@@ -271,6 +271,20 @@ def test_disk_full_during_a_sweep_keeps_the_points(tmp_path, uninterrupted):
     _same_rao(_csv_rows(keep / "resumed.csv"), uninterrupted)
 
 
+@needs_mounts
+def test_disk_full_at_the_end_of_a_run(tmp_path):
+    """netCDF's own "HDF error" on a full disk is the file system's fault, named with the
+    file; no partial file is left."""
+    mnt = tmp_path / "mnt"
+    mnt.mkdir()
+    r = _run(None, shell=f"mount -t tmpfs -o size=48k tmpfs {mnt} && $HE run --structure "
+                         f"modal --out {mnt}/o; echo status=$?; ls -a {mnt}/o")
+    assert "status=1" in r.stdout, r.stderr[-1500:]
+    line = _error_line(r.stderr)
+    assert ".nc': no space left on the device" in line and "[ENOSPC]" in line
+    assert "partial" not in r.stdout
+
+
 def test_file_size_limit_names_the_file(tmp_path):
     """RLIMIT_FSIZE (SIGXFSZ ignored): the write of reference.csv fails with EFBIG."""
     def limit():

@@ -103,7 +103,9 @@ def kept_points(args) -> str:
 def os_error_line(err: OSError, args=None) -> str:
     """The one line (without ``error:``) of an OSError met by a command."""
     path = err.filename if err.filename is not None else None
-    where = f"{short(path)}: " if path is not None else ""
+    out = getattr(args, "out", None) if args is not None else None
+    where = f"{short(path)}: " if path is not None else \
+        f"writing in {short(out)}: " if out is not None else ""
     line = f"{where}{fault(err)}"
     if path is not None and _in_cache(path):
         line += ("; this is the cache folder ($HYDROELASTIC_CACHE, default "

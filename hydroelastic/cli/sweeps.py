@@ -108,8 +108,8 @@ def cmd_bench(args) -> int:
     import importlib.util
     path = Path(__file__).resolve().parents[2] / "benchmarks" / "run.py"
     if not path.is_file():
-        print(f"error: {path} not found (the benchmark lives in the source tree)", file=sys.stderr)
-        return 2
+        raise FileNotFoundError(f"{path} not found (the benchmark lives in the source tree, "
+                                f"not in an installed package)")
     spec = importlib.util.spec_from_file_location("hydroelastic_benchmarks_run", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
