@@ -132,7 +132,8 @@ API_CONVENTION = ("y(t) = Re(Y exp(+i omega t)) = |Y| cos(omega t + phase), phas
 
 
 def reference_dataset(case, structure: str, database: xr.Dataset, omegas, *,
-                      x_deflection=None, amplitude=None, **options) -> xr.Dataset:
+                      x_deflection=None, x_sections=None, amplitude=None,
+                      **options) -> xr.Dataset:
     """The frequency-domain reference as an engineer plots it (``hydroelastic.reference``).
 
     The solve of :func:`response` (exp(-i omega t) internally) turned into the API's and
@@ -150,6 +151,10 @@ def reference_dataset(case, structure: str, database: xr.Dataset, omegas, *,
         Points (m) of the deflection besides the output sections
         (:func:`hydroelastic.results.deflection_points`); the deflection may be asked at
         any number of points (a matrix product per frequency).
+    x_sections : sequence of float, optional
+        Points (m, inside the hull) of the section loads instead of the case's output
+        sections: the frequency domain gives them exactly at any x (the distributions
+        along the hull draw it on :func:`hydroelastic.results.deflection_line_x`).
     amplitude : float, optional
         Wave amplitude A (m), default the case's.
 
@@ -167,8 +172,16 @@ def reference_dataset(case, structure: str, database: xr.Dataset, omegas, *,
     from .case import basis_of
     from .loads.deflection import girder_deflection
     from .results import deflection, deflection_points, provenance
+    import dataclasses
     case = resolve(case)
     omegas = np.sort(np.atleast_1d(np.asarray(omegas, dtype=float)))
+    if x_sections is not None:
+        xs = np.asarray(x_sections, float).ravel()
+        if not (xs.size and np.all(np.isfinite(xs)) and xs.min() >= case.x_aft
+                and xs.max() <= case.x_fore):
+            raise ValueError(f"x_sections: {xs.size} points; allowed: finite x inside the "
+                             f"hull [{case.x_aft:g}, {case.x_fore:g}] m")
+        case = dataclasses.replace(case, x_sections=tuple(float(v) for v in xs))
     fd = response(case, structure, database, omegas, amplitude=amplitude, **options)
     basis = database.attrs.get("basis_kind") or basis_of(structure)
     xw = np.asarray(deflection_points(case) if x_deflection is None else

@@ -252,3 +252,42 @@ def test_database_variables_carry_units():
     # K in N/m: B(omega) = int K cos(omega t) dt (N s/m)
     assert database_units(xr.Dataset({"irf": ("t", [0.0], {"units": "same as x"})}))[
         "irf"].attrs["units"] == "N/m"
+
+
+def test_figures_show_the_wave_both_structures_and_a_dense_fd_curve(run_and_file,
+                                                                      monkeypatch, tmp_path):
+    """fig. 6: the wave elevation above the response, in physical units on request; the
+    distribution along the hull: the FD curve on 121 points (reference_dataset at any x)
+    through the co-simulation markers."""
+    import dataclasses
+
+    from hydroelastic.cli.runs import _reference_lines
+    from hydroelastic.plots import paper
+    r, _, _ = run_and_file
+    case = hydroelastic.load_case(CASE)
+    figs = []
+    from hydroelastic.plots import common
+    for mod in (paper, common):
+        monkeypatch.setattr(mod, "save", lambda fig, path, dpi=None: figs.append(fig))
+    j = case.midship_section
+    other = dataclasses.replace(r, structure="fem")       # a second structure, same record
+    paper.time_signal_figure([r, other], f"structure.M[{j + 1}]", 1.0, "VBM / x", "t",
+                             tmp_path / "a.png", unit="N m")
+    wave, resp = figs[-1].axes[:2]
+    assert wave.get_ylabel() == "wave at midship (m)" and resp.get_ylabel() == "VBM (N m)"
+    eta = wave.lines[0].get_ydata()
+    assert 0.99 < eta.max() < 1.01                          # A = 1 m, in m
+    styles = {(ln.get_linestyle(), ln.get_linewidth()) for ln in resp.lines}
+    assert len(styles) == 2                                  # both structures seen
+    lines = _reference_lines(case, [r])
+    x, amp = lines["M"]["modal"]
+    assert len(x) == 121
+    np.testing.assert_allclose(np.interp(r.x_section, x, amp), r.reference["M"], rtol=2e-3)
+    paper.distribution_figure([r], "M", case.scales()["M"], case.length, "VBM / s", "t",
+                              tmp_path / "b.png", lines=lines["M"])
+    ax = figs[-1].axes[0]
+    assert max(len(ln.get_xdata()) for ln in ax.lines) == 121
+    assert ax.get_xlabel().startswith("x / L")
+    paper.distribution_figure([r], "M", case.scales()["M"], case.length, "VBM / s", "t",
+                              tmp_path / "c.png", lines=lines["M"], unit="N m")
+    assert figs[-1].axes[0].get_xlabel().startswith("x (m")

@@ -18,37 +18,62 @@ from .common import (Bar, add_case, add_coarse, add_deflection_x, add_radiation,
 EXTRAPOLATIONS = ["hold", "linear", "quadratic"]
 
 
-def _run_figures(case, runs, out, tag, amplitudes: bool = True):
-    """The figures of a run: the time signals (figs. 6 and 9, the last four periods or
-    the whole record), and with ``amplitudes`` the distributions along the hull (figs. 7
-    and 10) and the deflection along the hull."""
+def _run_figures(case, runs, out, tag, amplitudes: bool = True, physical: bool = False):
+    """The figures of a run: the time signals under the wave elevation (figs. 6 and 9,
+    the last four periods or the whole record), and with ``amplitudes`` the distributions
+    along the hull (figs. 7 and 10, the frequency domain on 121 points) and the
+    deflection along the hull; ``physical``: axes in N m, N, m instead of the
+    nondimensional ones."""
     from .. import plots
     sc = case.scales()
     j, jq = case.midship_section, case.section_index(case.length / 4)
+    um, uv = ("N m", "N") if physical else (None, None)
     vbm_time = plots.time_signal_figure(
         runs, f"structure.M[{j + 1}]", sc["M"], r"VBM / $\rho g A L^2 B$",
-        f"{case.name}: midship VBM, {tag}", out / "fig6_vbm_time.png")
+        f"{case.name}: midship VBM, {tag}", out / "fig6_vbm_time.png", unit=um)
     vsf_time = plots.time_signal_figure(
         runs, f"structure.V[{jq + 1}]", sc["V"], r"VSF / $\rho g A L B$",
-        f"{case.name}: VSF at x = L/4, {tag}", out / "fig9_vsf_time.png")
+        f"{case.name}: VSF at x = L/4, {tag}", out / "fig9_vsf_time.png", unit=uv)
     if not amplitudes:
         return [vbm_time, vsf_time], j, jq
+    lines = _reference_lines(case, runs)
     files = [
         vbm_time,
         plots.distribution_figure(runs, "M", sc["M"], case.length, r"VBM / $\rho g A L^2 B$",
                                   f"{case.name}: VBM amplitude along the hull, {tag}",
-                                  out / "fig7_vbm_along.png"),
+                                  out / "fig7_vbm_along.png", lines=lines["M"], unit=um,
+                                  x_aft=case.x_aft),
         vsf_time,
         plots.distribution_figure(runs, "V", sc["V"], case.length, r"VSF / $\rho g A L B$",
                                   f"{case.name}: VSF amplitude along the hull, {tag}",
-                                  out / "fig10_vsf_along.png")]
+                                  out / "fig10_vsf_along.png", lines=lines["V"], unit=uv,
+                                  x_aft=case.x_aft)]
     files.append(plots.deflection_figure(
         case, [dict(structure=r.structure, lambda_over_L=r.lambda_over_L,
                     wave_amplitude=r.wave_amplitude, x_deflection=r.x_deflection,
                     amplitudes=r.amplitudes, reference=r.reference) for r in runs],
         f"{case.name}: deflection amplitude along the hull, {tag}",
-        out / "deflection_along.png"))
+        out / "deflection_along.png", physical=physical))
     return files, j, jq
+
+
+def _reference_lines(case, runs) -> dict:
+    """The frequency-domain VBM and VSF amplitudes of each run on the deflection line
+    (:func:`hydroelastic.results.deflection_line_x`, 121 points): {"M": {structure: (x,
+    |M|)}, "V": ...}."""
+    from ..case import basis_of
+    from ..frequency_domain import reference_dataset
+    from ..hydrodynamics.database import load_database
+    from ..results import deflection_line_x
+    x = deflection_line_x(case)
+    out = {"M": {}, "V": {}}
+    for r in runs:
+        db = load_database(case, basis_of(r.structure), progress=False)
+        ref = reference_dataset(case, r.structure, db, [r.omega], x_sections=x,
+                                amplitude=r.wave_amplitude)
+        out["M"][r.structure] = (x, ref["bending_moment_amplitude"].values[0])
+        out["V"][r.structure] = (x, ref["shear_force_amplitude"].values[0])
+    return out
 
 
 def cmd_run(args) -> int:
@@ -95,7 +120,8 @@ def cmd_run(args) -> int:
     write_csv(out / "amplitudes.csv", [row for r in runs for row in amplitude_rows(case, r)])
     write_csv(out / "harmonics.csv", [h for r in runs for h in r.harmonics],
               units=harmonic_units)
-    files, j, jq = _run_figures(case, runs, out, f"lambda/L = {args.lambda_over_L:g}")
+    files, j, jq = _run_figures(case, runs, out, f"lambda/L = {args.lambda_over_L:g}",
+                                physical=getattr(args, "physical_units", False))
     _print_run_line(case, runs, args)
     print(f"{'structure':>9} {'M mid (N m)':>13} {'FD':>13} {'err':>9} {'V L/4 (N)':>12} "
           f"{'FD':>12} {'err':>9}")
@@ -127,7 +153,8 @@ def _short_run(case, runs, out, args) -> int:
     periods = float(runs[0].results["time"].values[-1]) * runs[0].omega / (2 * math.pi)
     files, _, _ = _run_figures(case, runs, out, f"lambda/L = {args.lambda_over_L:g}, "
                                                 f"{periods:.3g}-period record, no amplitudes",
-                               amplitudes=False)
+                               amplitudes=False,
+                               physical=getattr(args, "physical_units", False))
     _print_run_line(case, runs, args)
     print(f"no amplitudes: {runs[0].no_amplitudes}")
     stale = [f for f in ("amplitudes.csv", "harmonics.csv") if (out / f).exists()]
@@ -270,6 +297,9 @@ def register(sub) -> None:
     add_wave_options(s)
     add_coarse(s)
     add_deflection_x(s)
+    s.add_argument("--physical-units", action="store_true",
+                   help="figures in N m, N, m and x in m (default: nondimensional, "
+                        "docs/conventions.md section 6)")
     s.add_argument("--out", default="results/run")
     s.set_defaults(func=cmd_run)
 

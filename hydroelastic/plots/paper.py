@@ -25,39 +25,113 @@ def rao_figure(table, column, ylabel, title, path):
     return _finish(fig, ax, r"$\lambda / L$", ylabel, title, path)
 
 
-def time_signal_figure(runs, var, scale, ylabel, title, path, periods=4):
-    """Last few periods of a section signal of each run (paper figs. 6 and 9)."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+#: how each structure is drawn in the time signals, so that both show where they overlap
+#: (the co-simulations of the two structures agree to fractions of a percent)
+TRACE = {"modal": dict(ls="-", lw=2.6, alpha=0.55), "fem": dict(ls="--", lw=1.2, alpha=1.0)}
+#: the co-simulation markers of each structure (a large circle around a small square)
+MARKS = {"modal": dict(marker="o", ms=8), "fem": dict(marker="s", ms=4)}
+
+
+def time_signal_figure(runs, var, scale, ylabel, title, path, periods=4, unit=None):
+    """Last few periods of a section signal of each run (paper figs. 6 and 9) under the
+    incident wave elevation at midship (the phase reference, docs/conventions.md section
+    2): the modal structure a broad pale line, the FE structure dashed on top, so that
+    both are seen where they coincide.
+
+    Parameters
+    ----------
+    runs : list of WaveRun
+    var : str
+        The recorded signal (``structure.M[6]``).
+    scale : float
+        The response is divided by it (a nondimensional axis ``ylabel``).
+    unit : str, optional
+        Physical units on request: the signal in ``unit`` (``scale`` 1, e.g. "N m") and
+        the wave in m; default the nondimensional axes (eta / A).
+    """
+    waves = [r for r in runs if "hydro.eta" in r.results]
+    fig, axes = plt.subplots(2 if waves else 1, 1, figsize=(6.4, 5.0 if waves else 3.8),
+                             sharex=True, squeeze=False, height_ratios=[1, 2] if waves else [1])
+    ax = axes[-1][0]
     for r in runs:
         ds = r.results
         t = ds["time"].values
         T = 2 * np.pi / r.omega
         sel = t >= t[-1] - periods * T
-        ax.plot(t[sel] - t[sel][0], ds[var].values[sel] / scale, color=STYLE[r.structure]["color"],
-                label=STYLE[r.structure]["label"])
-    return _finish(fig, ax, "t (s)", ylabel, title, path)
+        ax.plot(t[sel] - t[sel][0], ds[var].values[sel] / (1.0 if unit else scale),
+                color=STYLE[r.structure]["color"], label=STYLE[r.structure]["label"],
+                **TRACE.get(r.structure, {}))
+    if waves:
+        r = waves[0]
+        t = r.results["time"].values
+        sel = t >= t[-1] - periods * 2 * np.pi / r.omega
+        A = 1.0 if unit else float(getattr(r, "wave_amplitude", 1.0) or 1.0)
+        w = axes[0][0]
+        w.plot(t[sel] - t[sel][0], r.results["hydro.eta"].values[sel] / A, color="0.25", lw=1)
+        w.set_ylabel("wave at midship (m)" if unit else r"$\eta / A$ at midship")
+        w.set_title(title, fontsize=10)
+        w.grid(alpha=0.3)
+        title = ""
+    if unit:
+        ylabel = f"{ylabel.split(' /')[0]} ({unit})"
+    ax.set_xlabel("t (s, the last periods of the record)")
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return save(fig, path)
 
 
-def distribution_figure(runs, name, scale, length, ylabel, title, path):
-    """Amplitude along the hull (paper figs. 7 and 10): co-simulation and FD."""
+def distribution_figure(runs, name, scale, length, ylabel, title, path, lines=None,
+                        unit=None, x_aft=0.0):
+    """Amplitude along the hull (paper figs. 7 and 10): co-simulation markers at the
+    output sections, the frequency-domain curve on ``lines`` (many x: the reference is
+    exact at any x, :func:`hydroelastic.frequency_domain.reference_dataset`), else
+    through the output sections.
+
+    Parameters
+    ----------
+    lines : dict, optional
+        structure -> (x in m, amplitude in the signal's unit) of the FD curve.
+    unit : str, optional
+        Physical units on request (the amplitude in ``unit``, x in m).
+    """
     fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    f = 1.0 if unit else scale
+    xs = (lambda x: np.asarray(x)) if unit else (lambda x: (np.asarray(x) - x_aft) / length)
     for r in runs:
-        x = r.x_section / length
         c = STYLE[r.structure]["color"]
-        ax.plot(x, r.reference[name] / scale, "-", color=c, lw=1.2,
-                label=STYLE[r.structure]["label"] + ", frequency domain")
-        ax.plot(x, r.amplitudes[name] / scale, "o", color=c, mfc="none", ms=5,
-                label=STYLE[r.structure]["label"] + ", co-simulation")
-    ax.set_xlim(0, 1)
-    return _finish(fig, ax, "x / L (from the aft end)", ylabel, title, path)
+        if lines and r.structure in lines:
+            x_line, amp = lines[r.structure]
+            ax.plot(xs(x_line), np.asarray(amp) / f, "-", color=c, lw=1.2,
+                    label=STYLE[r.structure]["label"] + ", frequency domain")
+        else:
+            ax.plot(xs(r.x_section), r.reference[name] / f, "-", color=c, lw=1.2,
+                    label=STYLE[r.structure]["label"] + ", frequency domain")
+        ax.plot(xs(r.x_section), r.amplitudes[name] / f, ls="none", color=c, mfc="none",
+                label=STYLE[r.structure]["label"] + ", co-simulation",
+                **MARKS.get(r.structure, dict(marker="o", ms=5)))
+    if unit:
+        ax.set_xlim(x_aft, x_aft + length)
+        ylabel = f"{ylabel.split(' /')[0]} amplitude ({unit})"
+        xlabel = "x (m, from the aft end or the AP)"
+    else:
+        ax.set_xlim(0, 1)
+        xlabel = "x / L (from the aft end)"
+    return _finish(fig, ax, xlabel, ylabel, title, path)
 
 
 #: at most this many wavelengths in :func:`deflection_figure` (evenly spread over a sweep)
 MAX_DEFLECTION_CURVES = 6
 
 
-def deflection_figure(case, rows, title, path, max_curves: int = MAX_DEFLECTION_CURVES):
-    """Deflection amplitude along the hull, |w(x)| / A against x / L: one panel per
+def deflection_figure(case, rows, title, path, max_curves: int = MAX_DEFLECTION_CURVES,
+                      physical: bool = False):
+    """Total deflection amplitude along the hull (rigid motion included: the ``deflection``
+    of the run and RAO files), |w(x)| / A against x / L (``physical``: |w| in m against
+    x in m): one panel per
     structure, one colour per wavelength, frequency-domain lines (on
     :func:`hydroelastic.results.deflection_line_x`) under co-simulation markers (at the
     output sections and the requested points).
@@ -85,24 +159,27 @@ def deflection_figure(case, rows, title, path, max_curves: int = MAX_DEFLECTION_
     pick = np.unique(np.round(np.linspace(0, len(lols) - 1, min(len(lols), max_curves))))
     shown = [lols[int(i)] for i in pick]
     x_line = deflection_line_x(case) / case.length
+    fx = case.length if physical else 1.0
     fig, axes = plt.subplots(1, len(kinds), figsize=(4.8 * len(kinds) + 1.6, 3.9), sharey=True,
                              squeeze=False)
     for ax, s in zip(axes[0], kinds):
         for c, lol in enumerate(shown):
             r = next(r for r in rows if r["structure"] == s and float(r["lambda_over_L"]) == lol)
-            A = float(r.get("wave_amplitude", case.wave_amplitude))
+            A = 1.0 if physical else float(r.get("wave_amplitude", case.wave_amplitude))
             color = COLORS[c % len(COLORS)]
-            ax.plot(x_line, np.asarray(r["reference"]["w_line"]) / A, "-", color=color,
+            ax.plot(x_line * fx, np.asarray(r["reference"]["w_line"]) / A, "-", color=color,
                     lw=1.2, label=rf"$\lambda/L$ = {lol:.3g}")
-            ax.plot(np.asarray(r["x_deflection"]) / case.length,
+            ax.plot(np.asarray(r["x_deflection"]) / case.length * fx,
                     np.asarray(r["amplitudes"]["w"]) / A, "o", color=color, mfc="none", ms=5)
-        ax.set_xlim(x_line[0], x_line[-1])       # the beam: beyond [0, 1] for a mesh hull
+        ax.set_xlim(x_line[0] * fx, x_line[-1] * fx)   # the beam: beyond [0, 1] for a mesh
         ax.set_ylim(bottom=0)
-        ax.set_xlabel("x / L (from the aft end or the AP)")
+        ax.set_xlabel("x (m, from the aft end or the AP)" if physical else
+                      "x / L (from the aft end or the AP)")
         ax.set_title(STYLE[s]["label"], fontsize=9)
         ax.grid(alpha=0.3)
     ax = axes[0][0]
-    ax.set_ylabel(r"$|w| / A$")
+    ax.set_ylabel("total deflection |w| (m)" if physical else
+                  r"total deflection $|w| / A$")
     ax.plot([], [], "-", color="0.3", lw=1.2, label="frequency domain")
     ax.plot([], [], "o", color="0.3", mfc="none", ms=5, label="co-simulation")
     fig.legend(*ax.get_legend_handles_labels(), loc="center right", fontsize=7.5)
