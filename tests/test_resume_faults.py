@@ -132,6 +132,35 @@ def test_sea_states_resume_reruns_a_point_whose_files_are_not_its_own(
     assert _text(out, *files) == _text(sea_whole, *files)
 
 
+def test_sea_states_resume_after_a_scatter_row_changed_under_its_name(
+        tmp_path, capsys, scatter, sea_whole):
+    """The same name, another Hs: the record is another point, run again (not the old
+    statistics under the new row)."""
+    out = tmp_path / "out"
+    shutil.copytree(sea_whole, out)
+    sc = tmp_path / "sc.csv"
+    sc.write_text(SCATTER.replace("3.0,10.0,180,120,a", "3.5,10.0,180,120,a"))
+    _ok([*SEA, "--scatter", sc, "--out", out, "--resume"], capsys)
+    assert len(_lines(out / "sea_states.jsonl")) == 3              # a alone ran again
+    fresh = tmp_path / "fresh"
+    _ok([*SEA, "--scatter", sc, "--out", fresh], capsys)
+    files = ("sea_states.csv", "short_term.csv", "vbm_a.csv", "vbm_b.csv")
+    assert _text(out, *files) == _text(fresh, *files)
+
+
+def test_sea_states_no_analysis_names_design_files_of_an_earlier_run(
+        tmp_path, capsys, caplog, scatter, sea_whole):
+    """--no-analysis after a run with the design values: the short-term tables left
+    there are named as an earlier run's (the series are this run's)."""
+    out = tmp_path / "out"
+    shutil.copytree(sea_whole, out)
+    _ok([*SEA, "--scatter", scatter / "sc.csv", "--out", out, "--resume", "--dt", "0.4",
+         "--no-analysis"], capsys)
+    assert "short_term.csv, " in caplog.text and "loads_a.csv" in caplog.text
+    assert "from an earlier run" in caplog.text
+    assert _text(out, "short_term.csv") == _text(sea_whole, "short_term.csv")   # kept
+
+
 def _points(lines) -> int:
     """How many lines are whole journal points."""
     n = 0
@@ -294,6 +323,15 @@ def test_a_folder_in_use_by_another_run_is_refused(tmp_path, capsys, other_run, 
     assert sorted(p.name for p in out.iterdir()) == sorted([lock, "rao.jsonl"])
     assert (out / "rao.jsonl").read_text() == "the other run's journal\n"
     assert json.loads((out / lock).read_text())["pid"] == other_run.pid
+
+
+def test_a_folder_in_use_is_refused_through_a_symlink(tmp_path, capsys, other_run):
+    real, link = tmp_path / "real", tmp_path / "link"
+    _foreign_lock(real / LOCK_NAME, other_run.pid)
+    link.symlink_to(real, target_is_directory=True)
+    _refused(["reference", "--lambda-over-L", "1.0", "--out", link], capsys,
+             "is in use by another run", f"pid {other_run.pid}")
+    assert sorted(p.name for p in real.iterdir()) == [LOCK_NAME]
 
 
 @pytest.mark.parametrize("owner", ["exited", "pid reused", "garbage", "empty"])

@@ -338,7 +338,8 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
                     progress=progress, cost=lambda j: j[2]["duration_s"] / j[2]["Tp"],
                     on_result=finished if (out is not None or ctx is not None) else None,
                     journal=journal, key=key,
-                    kept=lambda k, row: series_belongs(row, out, keys[k]),
+                    kept=lambda k, row: series_belongs(dict(row, name=states[k]["name"]),
+                                                       out, keys[k]),
                     to_journal=lambda row: {k: v for k, v in row.items()
                                             if k not in SERIES + ("short_term", "fatigue")})
     for row in rows:
@@ -350,7 +351,24 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
         write_summary(rows, out)
         if ctx is not None:
             write_loads_tables(rows, out)
+        else:
+            _stale_design_files(rows, out)
     return rows
+
+
+def _stale_design_files(rows, out) -> list:
+    """Without the analysis no design value is written: name those of an earlier run that
+    are in the folder (a warning), so that no one takes them for this run's."""
+    names = ["short_term.csv", "short_term_seeds.csv", "fatigue.csv", "fatigue_scatter.csv"]
+    names += [f"{p}_{r['name']}.{x}" for r in rows for p, x in (
+        ("loads", "csv"), ("loads", "nc"), ("fatigue", "csv"), ("spectrum", "png"),
+        ("peaks", "png"))]
+    stale = [n for n in names if (Path(out) / n).is_file()]
+    if stale:
+        LOG.warning("%s: %s %s from an earlier run, not of these series (without the "
+                    "analysis no design value is written)", out, ", ".join(stale),
+                    "is" if len(stale) == 1 else "are")
+    return stale
 
 
 def _analysis_context(case, structure, states, database, section_modulus, sn_curve, scf,
