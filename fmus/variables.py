@@ -269,6 +269,11 @@ STRUCTURE = (
         description="A_inf on the structure side (stable coupling)"),
     Var("hydrostatics_on_structure", PAR, BOOL, start=True,
         description="hydrostatic restoring rho g b(x) on the structure side"),
+    Var("weight_in_force", PAR, BOOL, start=False,
+        description="the input F holds the structure's weight -g int m phi_i dx (the Hydro "
+                    "FMU's nonlinear hydrostatics, froude_krylov = 1): the section loads "
+                    "put the weight where the mass is instead of spreading it like a fluid "
+                    "load (the motion is the same)"),
     Var("newmark_alpha", PAR, unit="1", start=0.25, range="(0, inf)", only="fem",
         why="0.25: average acceleration",
         description="Newmark alpha (0.25: average acceleration)"),

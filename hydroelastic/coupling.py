@@ -62,7 +62,8 @@ def coupled_system(structure_fmu, hydro_fmu, *, step_size: float, stop_time: flo
     froude_krylov : bool
         The Hydro FMU's nonlinear Froude-Krylov and hydrostatic loads
         (``froude_krylov = 1``; an FMU built with the hull panels): structure
-        ``w``, ``a`` -> hydro ``w``, ``a``, ``hydrostatics_on_structure = false``.
+        ``w``, ``a`` -> hydro ``w``, ``a``, ``hydrostatics_on_structure = false``,
+        ``weight_in_force = true`` (the Hydro FMU's F holds the weight).
     structure_parameters, hydro_parameters : dict
         FMU parameter values (override the defaults set here).
     record : list of str, optional
@@ -84,7 +85,7 @@ def coupled_system(structure_fmu, hydro_fmu, *, step_size: float, stop_time: flo
         if hydro_side:
             raise ValueError("froude_krylov and hydro_side: the hydrostatic restoring would "
                              "be counted twice")
-        sp.update(hydrostatics_on_structure=False)
+        sp.update(hydrostatics_on_structure=False, weight_in_force=True)
         hp.update(froude_krylov=1, step_means=step_means(scheme))
     sp.update(structure_parameters or {})
     hp.update(hydro_parameters or {})

@@ -15,7 +15,7 @@ def _run(name, *args, cwd):
 
 def test_quick_run(tmp_path):
     out = _run("quick_run.py", cwd=tmp_path)
-    assert "midship VBM 7.417" in out and "(FD 7.4" in out
+    assert "midship VBM 7.418" in out and "(FD 7.4" in out
 
 
 def test_sea_state(tmp_path):

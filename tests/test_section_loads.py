@@ -77,8 +77,8 @@ def test_the_free_ends_carry_no_load(feeder, basis):
 def test_modal_and_fe_agree_on_a_non_uniform_ship(feeder):
     """The acceptance of issue 21, section 1: on the feeder (mass jumps, EI kinks, the
     case's 6 elastic modes, 20 elements) modal and FE differ by < 3 % of the peak VSF and
-    < 2 % of the peak VBM at every output section for lambda/L 0.5-2 (measured: 1.2 % and
-    0.72 %); the mode-displacement recovery misses the VSF by ~50 % (the test can fail)."""
+    < 2 % of the peak VBM at every output section for lambda/L 0.5-2 (measured: 1.14 % and
+    1.02 %); the mode-displacement recovery misses the VSF by ~50 % (the test can fail)."""
     case, db = feeder
     om = _omegas(case)
     fe = response(case, "fem", db["stations"], om)
@@ -149,3 +149,21 @@ def test_section_loads_key(tmp_path):
         load_case(bad)
     with pytest.raises(ValueError, match="FE structure recovers its section loads by force"):
         structure_from_case(case, "fem", section_loads="mode-displacement")
+
+
+def test_the_weight_in_the_force_is_placed_where_the_mass_is(feeder):
+    """The nonlinear hydrostatics hand the structure its weight inside F (weight_in_force):
+    the still-water VBM of the feeder's modal model then equals the FE model's within 0.3 %
+    of its peak (measured 0.07 %); spread like a fluid load (no weight_in_force) the mass
+    jumps are lost (1.9 %)."""
+    from hydroelastic.build import still_water_loads
+    case, _ = feeder
+    out = {}
+    for kind, basis in (("modal", "modal"), ("fem", "stations")):
+        W, B = still_water_loads(case, basis)
+        for on in (True, False):
+            st = structure_from_case(case, kind, basis, weight_in_force=on)
+            out[kind, on] = st.static_response(W + B)["M"]
+    peak = np.max(np.abs(out["fem", True]))
+    assert np.max(np.abs(out["modal", True] - out["fem", True])) < 0.003 * peak
+    assert np.max(np.abs(out["modal", False] - out["fem", True])) > 0.01 * peak

@@ -22,6 +22,20 @@ import math
 import numpy as np
 
 
+def free_body_quadrature(beam, x_s: float, n_intervals: int = 400, order: int = 8):
+    """Gauss-Legendre nodes and weights on [x_aft, x_s]: the beam's quadrature intervals
+    (and breakpoints) aft of x_s, the last one cut at x_s."""
+    edges = np.unique(np.concatenate(
+        [np.linspace(beam.x_aft, beam.x_fore, n_intervals + 1),
+         [b for b in beam.breakpoints if beam.x_aft < b < beam.x_fore]]))
+    edges = np.concatenate([edges[edges < x_s], [x_s]])
+    if edges.size < 2:
+        return np.zeros(0), np.zeros(0)
+    gx, gw = np.polynomial.legendre.leggauss(order)
+    mid, half = 0.5 * (edges[1:] + edges[:-1]), 0.5 * np.diff(edges)
+    return (mid[:, None] + half[:, None] * gx).ravel(), (half[:, None] * gw).ravel()
+
+
 def rigid_like(psi, R_weighted_fraction, n_rigid=2):
     """Indices of the n_rigid wet modes with the largest rigid-body share."""
     order = np.argsort(-R_weighted_fraction)
@@ -55,6 +69,32 @@ class StructureModel:
     @property
     def n_dof(self) -> int:
         return self.basis.n_dof
+
+    def set_weight_in_force(self, on: bool) -> None:
+        """Tell the model that its interface load F holds its own weight W_i = -g int m
+        phi_i dx (the Hydro FMU's nonlinear hydrostatics carry it, docs/nonlinear-loads.md).
+
+        The motion does not change (the equation sees T' F either way); the section loads
+        then put the weight where the mass is: the reconstruction of the interface load
+        (:meth:`set_sections`: ``MF``, ``VF``) would spread W like a fluid load, so its
+        part is replaced by the exact -g int_{x_aft}^{x_s} m (x_s - x) dx (M) and
+        -g int m dx (V), a constant ``weight_offset`` of the outputs M and V."""
+        self.weight_in_force = bool(on)
+        self._ops = None
+        self.weight_offset = None
+        ops = self.load_operators()
+        if not on or ops is None:
+            return
+        beam = self.beam
+        xq, wq = beam.quadrature()
+        W = -beam.g * self.basis(xq) @ (wq * beam.m(xq))
+        M_exact, V_exact = np.zeros(self.x_sections.size), np.zeros(self.x_sections.size)
+        for s, x_s in enumerate(self.x_sections):
+            x, w = free_body_quadrature(beam, x_s)
+            M_exact[s] = -beam.g * np.sum(w * (x_s - x) * beam.m(x))
+            V_exact[s] = -beam.g * np.sum(w * beam.m(x))
+        MF, VF = ops
+        self.weight_offset = (M_exact - MF @ W, V_exact - VF @ W)
 
     def _output_buffer(self, sizes):
         """``y``: all outputs in one array, and ``views``: name -> its slice of y."""
@@ -118,8 +158,11 @@ class StructureModel:
         return dict(q=q, v=v, w=w, a=a, M=M, V=V)
 
     def static_response(self, F):
-        """Static deflection under interface forces (needs hydrostatics on the structure)."""
+        """Static deflection under interface forces (needs hydrostatics on the structure);
+        with :meth:`set_weight_in_force` F holds the weight, placed where the mass is."""
         q = np.linalg.solve(self.K_total, self.T.T @ np.asarray(F, dtype=float))
         z = np.zeros_like(q)
         M, V = self.section_loads(q, z, z, np.asarray(F, dtype=float))
+        if getattr(self, "weight_offset", None) is not None:
+            M, V = M + self.weight_offset[0], V + self.weight_offset[1]
         return dict(q=q, w=self.T @ q, M=M, V=V)

@@ -47,7 +47,7 @@ class FEStructure(StructureModel):
 
     def __init__(self, beam: Beam, n_elements: int, x_sections, damping_ratio=0.01,
                  added_mass_inf=None, hydrostatics=True, newmark_alpha=0.25,
-                 newmark_delta=0.5, n_modal=6):
+                 newmark_delta=0.5, n_modal=6, weight_in_force=False):
         if not (0 <= damping_ratio < 1):
             raise ValueError(f"damping_ratio = {damping_ratio} must be in [0, 1)")
         self.beam = beam
@@ -98,6 +98,7 @@ class FEStructure(StructureModel):
         self._F = np.zeros(fe.n_nodes)
         self.n_modal = int(n_modal)
         self._dry = None
+        self.weight_in_force = bool(weight_in_force)
         self.set_sections(x_sections)
 
     @property
@@ -141,7 +142,11 @@ class FEStructure(StructureModel):
             self._Va[s], self._Ma[s] = -(wq * m) @ Nq, -(wq * m * arm) @ Nq
         self._Vv = self.a0 * self._Va @ self._P_el
         self._Mv = self.a0 * self._Ma @ self._P_el
-        self._ops = None
+        self.set_weight_in_force(self.weight_in_force)
+
+    def load_operators(self):
+        """(MF, VF): the section loads per unit nodal load."""
+        return self._MF, self._VF
 
     def section_loads(self, q, qd, qdd, F_total):
         """Free-body equilibrium aft of each section (see module docstring).
@@ -190,7 +195,13 @@ class FEStructure(StructureModel):
                 Ox[sec, 2 * nd:] = Ma - MF @ Ainf_T
                 OF[sec] = MF
             Ox[3 * nn + 2 * ns:, :nd] = proj
-            self._ops = (w_dofs, np.zeros(nd), np.zeros(nd), Ox, OF, np.zeros(Ox.shape[0]))
+            const = None
+            if self.weight_offset is not None:
+                const = np.zeros(Ox.shape[0])
+                const[3 * nn:3 * nn + ns], const[3 * nn + ns:3 * nn + 2 * ns] = \
+                    self.weight_offset
+            self._ops = (w_dofs, np.zeros(nd), np.zeros(nd), Ox, OF, np.zeros(Ox.shape[0]),
+                         const)
             self._output_buffer([("v", nn), ("w", nn), ("a", nn), ("M", ns), ("V", ns),
                                  ("q", nq)])
         return self._ops
@@ -224,9 +235,11 @@ class FEStructure(StructureModel):
     def update_outputs(self) -> np.ndarray:
         """v, w, a, M, V, q now into ``y`` (``views``): the fused operators of
         :meth:`_fused` on the state [d, v, a] and the load (two products)."""
-        _, _, _, Ox, OF, work = self._fused()
+        _, _, _, Ox, OF, work, const = self._fused()
         np.dot(Ox, self.newmark._x, out=self.y)
         self.y += np.dot(OF, self._F, out=work)
+        if const is not None:
+            self.y += const
         return self.y
 
     def _dry_modes(self):

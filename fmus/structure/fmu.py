@@ -63,6 +63,7 @@ class _StructureSlave(HydroelasticSlave):
                 n_elements=cfg["n_elements"], x_sections=self.x_section,
                 damping_ratio=self.damping_ratio, added_mass_inf=A_inf,
                 hydrostatics=bool(self.hydrostatics_on_structure), reference_beam=ref,
+                weight_in_force=bool(self.weight_in_force),
                 **self._options())
         except ValueError as err:
             raise ModelError(str(err)) from err

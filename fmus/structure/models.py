@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from .base import StructureModel, rigid_like
+from .base import StructureModel, free_body_quadrature, rigid_like
 from .basis import InterfaceBasis
 from .beam import Beam
 from .fe_model import FEStructure
@@ -52,19 +52,22 @@ class ModalStructure(StructureModel):
         Put C_h = int k_f W W dx on the structure side.
     section_loads : {"force-summation", "mode-displacement"}
         How M(x) and V(x) are recovered (module docstring; :data:`SECTION_LOADS`).
+    weight_in_force : bool
+        F holds the structure's weight (:meth:`~.base.StructureModel.set_weight_in_force`).
     """
 
     kind = "modal"
 
     def __init__(self, beam: Beam, modes, basis: InterfaceBasis, x_sections,
                  damping_ratio=0.01, added_mass_inf=None, hydrostatics=True,
-                 section_loads="force-summation"):
+                 section_loads="force-summation", weight_in_force=False):
         if not (0 <= damping_ratio < 1):
             raise ValueError(f"damping_ratio = {damping_ratio} must be in [0, 1)")
         if section_loads not in SECTION_LOADS:
             raise ValueError(f"section_loads = {section_loads!r}; allowed: "
                              f"{', '.join(map(repr, SECTION_LOADS))}")
         self.section_method = section_loads
+        self.weight_in_force = bool(weight_in_force)
         self.beam, self.modes, self.basis = beam, modes, basis
         self.damping_ratio = float(damping_ratio)
         self.hydrostatics = bool(hydrostatics)
@@ -119,7 +122,14 @@ class ModalStructure(StructureModel):
             ops = dict(MF=zero_F, VF=zero_F, Mq=ei[:, None] * W2,
                        Vq=ei[:, None] * W3 + dei[:, None] * W2, Ma=zero_q, Va=zero_q)
         self._loads = ops
-        self._ops = None
+        self.set_weight_in_force(getattr(self, "weight_in_force", False))
+
+    def load_operators(self):
+        """(MF, VF): the section loads per unit interface load; None for the
+        mode-displacement method (EI w'' sees the weight through the deflection only)."""
+        if self.section_method != "force-summation":
+            return None
+        return self._loads["MF"], self._loads["VF"]
 
     def _fused(self):
         """The step's and the outputs' operators, built once (and after set_sections).
@@ -159,9 +169,13 @@ class ModalStructure(StructureModel):
                 OF = None
             cuts = np.cumsum([0, d, d, d, ns, ns, n])
             names = ("v", "w", "a", "M", "V", "q")
+            const = None
+            if self.weight_offset is not None:
+                const = np.zeros(O.shape[0])
+                const[3 * d:3 * d + ns], const[3 * d + ns:3 * d + 2 * ns] = self.weight_offset
             self._ops = (np.ascontiguousarray(psi.T @ self.T.T), O,
                          [(k, slice(cuts[i], cuts[i + 1])) for i, k in enumerate(names)],
-                         OF, np.zeros(O.shape[0]))
+                         OF, np.zeros(O.shape[0]), const)
             self._output_buffer([(k, cuts[i + 1] - cuts[i]) for i, k in enumerate(names)])
         return self._ops
 
@@ -245,10 +259,12 @@ class ModalStructure(StructureModel):
     def update_outputs(self) -> np.ndarray:
         """v, w, a, M, V, q now into ``y`` (``views``): one product of the fused operator
         on the state and load."""
-        _, O, _, OF, work = self._fused()
+        _, O, _, OF, work, const = self._fused()
         np.dot(O, self.stepper._x, out=self.y)
         if OF is not None:
             self.y += np.dot(OF, self._F, out=work)
+        if const is not None:
+            self.y += const
         return self.y
 
     def get_state(self):
@@ -264,13 +280,14 @@ def build_structure(beam, kind: str, *, basis: str = "modal", n_elastic_modes: i
                     n_elements: int = 40, x_sections=(), damping_ratio=0.01,
                     added_mass_inf=None, hydrostatics=True, newmark_alpha=0.25,
                     newmark_delta=0.5, reference_beam=None,
-                    section_loads="force-summation"):
+                    section_loads="force-summation", weight_in_force=False):
     """Build a modal or FE structure on a beam.
 
     ``reference_beam`` (the unscaled beam) fixes the mode shapes of a
     non-uniform beam, so that runtime mass/stiffness scales do not change the
     interface basis a hydrodynamic database was computed for.  ``section_loads``:
-    the modal model's recovery (:data:`SECTION_LOADS`; the FE model sums forces).
+    the modal model's recovery (:data:`SECTION_LOADS`; the FE model sums forces);
+    ``weight_in_force``: F holds the structure's weight (nonlinear hydrostatics).
     """
     if kind == "fem":
         if basis != "stations":
@@ -279,7 +296,8 @@ def build_structure(beam, kind: str, *, basis: str = "modal", n_elastic_modes: i
             raise ValueError(f"section_loads = {section_loads!r}: the FE structure recovers "
                              f"its section loads by force summation only")
         return FEStructure(beam, n_elements, x_sections, damping_ratio, added_mass_inf,
-                           hydrostatics, newmark_alpha, newmark_delta, n_elastic_modes)
+                           hydrostatics, newmark_alpha, newmark_delta, n_elastic_modes,
+                           weight_in_force)
     if kind != "modal":
         raise ValueError(f"structure = {kind!r}; allowed: 'modal', 'fem'")
     if int(n_elastic_modes) != n_elastic_modes or n_elastic_modes < 1:
@@ -297,7 +315,7 @@ def build_structure(beam, kind: str, *, basis: str = "modal", n_elastic_modes: i
     else:
         raise ValueError(f"basis = {basis!r}; allowed: 'modal', 'stations'")
     return ModalStructure(beam, modes, b, x_sections, damping_ratio, added_mass_inf,
-                          hydrostatics, section_loads)
+                          hydrostatics, section_loads, weight_in_force)
 
 
 def free_body_operators(beam: Beam, modes, basis: InterfaceBasis, x_sections,
@@ -327,21 +345,13 @@ def free_body_operators(beam: Beam, modes, basis: InterfaceBasis, x_sections,
     Phi = basis(xq)
     weight = load_weight(beam, basis)
     G = (Phi * (wq * weight(xq))) @ Phi.T           # int phi_i rho phi_j dx
-    gx, gw = np.polynomial.legendre.leggauss(8)
     ns, nd, n = xs.size, basis.n_dof, modes.n_modes
     out = {k: np.zeros((ns, nd if k[1] == "F" else n))
            for k in ("MF", "VF", "Mq", "Vq", "Ma", "Va")}
-    edges_all = np.unique(np.concatenate(
-        [np.linspace(beam.x_aft, beam.x_fore, n_intervals + 1),
-         [b for b in beam.breakpoints if beam.x_aft < b < beam.x_fore]]))
     for s, x_s in enumerate(xs):
-        # the quadrature of [x_aft, x_s]: the beam's intervals aft of x_s, the last one cut
-        edges = np.concatenate([edges_all[edges_all < x_s], [x_s]])
-        if edges.size < 2:
+        x, w = free_body_quadrature(beam, x_s, n_intervals)
+        if x.size == 0:
             continue
-        mid, half = 0.5 * (edges[1:] + edges[:-1]), 0.5 * np.diff(edges)
-        x = (mid[:, None] + half[:, None] * gx).ravel()
-        w = (half[:, None] * gw).ravel()
         arm = (x_s - x) * w
         Rx = np.linalg.solve(G, basis(x) * weight(x)).T      # f(x) = Rx @ F
         Wx = modes(x).T
