@@ -460,6 +460,13 @@ def _structure(t: dict, hull: dict) -> dict:
                 raise CaseError(f"{name}[{i}] = {v} gives x = {x} m, outside the hull "
                                 f"[{hull['x_aft']}, {hull['x_fore']}] m")
             xs.append(x)
+    given = t.get("output_sections_x") or []
+    if given and hull["x_fore"] - hull["x_aft"] > 5 and all(
+            isinstance(v, (int, float)) and 0 < v * hull["mesh_scale"] <= 1 for v in given):
+        raise CaseError(f"structure.output_sections_x = {show(given)} are metres (x "
+                        f"hull.scale) on a {hull['x_fore'] - hull['x_aft']:.6g} m hull: x/L "
+                        f"given for metres? allowed: x in metres, or the x/L in "
+                        f"structure.output_sections_x_over_L")
     if not xs:
         raise CaseError("structure.output_sections_x_over_L = [] and output_sections_x = []: "
                         "no output section; allowed: at least one")

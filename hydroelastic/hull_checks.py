@@ -51,8 +51,10 @@ DIMENSION_LIMITS = {"length": ((0.85, 1.20), (0.95, 1.10)),
 #: a still-water trim above this (deg) from LCG - LCB is refused (a warning with
 #: mass.allow_imbalance = true): the linear model keeps the hull at even keel
 TRIM_LIMIT_DEG = 0.5
-#: the block coefficient V / (L B T) of a hull lies in this range
+#: the block coefficient V / (L B T) and the waterplane coefficient A_wp / (L B) of a
+#: hull lie in these ranges (against the case's dimensions; Lwl may exceed Lpp)
 BLOCK_COEFFICIENT = (0.3, 1.02)
+WATERPLANE_COEFFICIENT = (0.5, 1.1)
 
 
 def unit_hint(ratio: float, what: str, units: dict) -> str | None:
@@ -193,6 +195,14 @@ def check_mesh_hull(case) -> None:
             f"{name}: the immersed volume from the x, y, z normals is {vx:.6g}, {vy:.6g}, "
             f"{vz:.6g} m3 ({100 * off:.3g} % apart; a closed hull gives one volume): "
             f"{why}; allowed: {fix}, within {100 * VOLUME_TOLERANCE:g} %")
+    awp = float(-np.sum(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])[:, 2]) / 2)
+    cw = awp / (case.length * case.breadth)
+    if not WATERPLANE_COEFFICIENT[0] <= cw <= WATERPLANE_COEFFICIENT[1]:
+        raise CaseError(
+            f"{name}: the waterplane area {awp:.6g} m2 gives a waterplane coefficient "
+            f"A_wp / (L B) = {cw:.3g} with hull.length, breadth = {case.length:g}, "
+            f"{case.breadth:g} m; allowed: {WATERPLANE_COEFFICIENT[0]:g} to "
+            f"{WATERPLANE_COEFFICIENT[1]:g} (the mesh and the dimensions of one hull)")
     cb = vz / (case.length * case.breadth * case.draft)
     if not BLOCK_COEFFICIENT[0] <= cb <= BLOCK_COEFFICIENT[1]:
         raise CaseError(

@@ -201,6 +201,12 @@ def test_tables_in_x_over_L_get_the_metres_hint(full):
             "mass.csv = 'seg.csv'", "x/L given for metres?")
 
 
+def test_output_sections_in_x_over_L_given_as_metres_get_the_hint(full):
+    text = case_text(extra="[structure]\noutput_sections_x = [0.25, 0.5]\n")
+    refused(full, text, "structure.output_sections_x = [0.25, 0.5] are metres",
+            "x/L given for metres?", "structure.output_sections_x_over_L")
+
+
 def test_files_with_a_byte_order_mark_and_unit_headers_read_the_same(tmp_path):
     shutil.copytree(CASES_DIR, tmp_path / "cases")
     src = tmp_path / "cases" / "issc_6750teu.toml"
