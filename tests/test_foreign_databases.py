@@ -426,3 +426,31 @@ def test_own_case_with_imported_database_exports_to_plain_fmpy(my_case, tmp_path
     c = compare(got, X.run_jacobi(s, n_steps=n))
     print(f"\nmy_barge (imported database) plain simulate_ssp vs project: {c['max_rel']:.3e}")
     assert c["max_rel"] <= 1e-9, c
+
+
+def test_long_term_and_fatigue_take_the_database(my_case, tmp_path, capsys):
+    """long-term and fatigue on --database give what the built database gives (measured
+    6e-10 relative: the WAMIT round trip)."""
+    import csv
+
+    from hydroelastic.cli import main
+    one = tmp_path / "one.csv"
+    one.write_text("Hs,Tp,occurrences\n4.0,12.0,7\n")
+    db = ["--database", str(my_case / "pb.nc")]
+    for extra, out in ((db, "a"), ([], "b")):
+        assert main(["long-term", "--scatter", str(one), "--probability", "1e-3", "--years",
+                     "1", "--out", str(tmp_path / f"lt_{out}"), *extra]) == 0
+        assert main(["fatigue", "--scatter", str(one), "--section-modulus", "30",
+                     "--out", str(tmp_path / f"f_{out}"), *extra]) == 0
+    capsys.readouterr()
+
+    def numbers(path):
+        with open(path) as fh:
+            return [float(v) for row in csv.reader(fh) for v in row
+                    if v.replace(".", "", 1).replace("e-", "").replace("e+", "").isdigit()]
+    for a, b in (("lt_a/return_values.csv", "lt_b/return_values.csv"),
+                 ("f_a/fatigue_life.csv", "f_b/fatigue_life.csv")):
+        x, y = numbers(tmp_path / a), numbers(tmp_path / b)
+        assert len(x) == len(y) > 0
+        assert np.allclose(x, y, rtol=1e-7, atol=0), (a, max(abs(p - q) / abs(q) for p, q in
+                                                            zip(x, y) if q))
