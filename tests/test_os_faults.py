@@ -511,6 +511,14 @@ def test_seeds_checked_before_the_batch(capsys, tmp_path, seed, n_seeds, needle)
     assert not list(out.glob("vbm_*")) and not (out / "sea_states.jsonl").exists()
 
 
+def test_a_record_too_long_is_refused_before_the_batch(capsys, tmp_path):
+    out = tmp_path / "o"
+    f = _scatter(tmp_path, "1.0,10,180,120,a\n1.0,10,180,1e9,b\n")
+    _check(["sea-states", "--structure", "modal", "--scatter", f, "--out", str(out)], capsys,
+           2, "sea state 'b' (row 3", "5e+09 steps", "allowed: duration_s <= 1e+06 s")
+    assert not list(out.glob("vbm_*"))
+
+
 def test_mass_table_names_per_length(capsys, tmp_path):
     text = (ROOT / "hydroelastic/cases/paper_barge.toml").read_text().replace(
         'kind = "displacement" # m(x) = rho B T: floats level at the draft',

@@ -37,6 +37,7 @@ from ..coupling import coupled_system
 from ..loads.spectral import COMPONENT_RANGE, component_range
 from ..results import recorded_deflection
 
+from .checks import MAX_STEPS
 from .journal import Journal, key_fields, point_key
 from .pool import run_jobs
 from .prepare import prepare
@@ -210,6 +211,11 @@ def check_states(case, states, database, dt=None) -> None:
                              f"{rounded(8 * s['Tp'] + 10 * h, 1):g} s: the statistics start "
                              f"at twice "
                              f"the 2 Tp ramp)")
+        if s["duration_s"] / h > MAX_STEPS:
+            raise ValueError(f"{where}: duration_s = {s['duration_s']} s at dt = {h:.4g} s is "
+                             f"{s['duration_s'] / h:.3g} steps, more than the "
+                             f"{MAX_STEPS:.0e} one run may take; allowed: duration_s <= "
+                             f"{rounded(MAX_STEPS * h, -1):g} s (several records: n_seeds)")
 
 
 def turning_points(y) -> np.ndarray:
