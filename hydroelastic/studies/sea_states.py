@@ -196,8 +196,8 @@ def check_states(case, states, database, dt=None) -> None:
             tp_lo = 2 * math.pi * COMPONENT_RANGE[1] / om.max()
             tp_hi = 2 * math.pi * COMPONENT_RANGE[0] / om.min()
             raise ValueError(f"{where}: Tp = {s['Tp']} s puts wave components at "
-                             f"{lo:.4g}-{hi:.4g} rad/s, outside the database's "
-                             f"{om.min():.4g}-{om.max():.4g} rad/s; allowed Tp "
+                             f"{rounded(lo, -1):g}-{rounded(hi, 1):g} rad/s, outside the "
+                             f"database's {inward(om.min(), om.max())} rad/s; allowed Tp "
                              f"{inward(tp_lo, tp_hi)} s for case {case.name!r}")
         d = np.abs((heads - s["heading_deg"] + 180.0) % 360.0 - 180.0)
         if d.min() > 1e-6:
