@@ -43,7 +43,7 @@ from orchestrator.files import atomic_path
 SECTION_QUANTITIES = {
     "bending_moment": ("M", "N m", "vertical bending moment (sagging positive)"),
     "shear_force": ("V", "N", "vertical shear force (V = dM/dx)"),
-    "deflection": ("w", "m", "vertical deflection of the beam axis (up positive, rigid "
+    "deflection": ("w", "m", "total vertical deflection of the beam axis (up positive, rigid "
                              "motion included)"),
 }
 #: frequency-domain variable of each section quantity (hydroelastic.frequency_domain)

@@ -291,3 +291,33 @@ def test_figures_show_the_wave_both_structures_and_a_dense_fd_curve(run_and_file
     paper.distribution_figure([r], "M", case.scales()["M"], case.length, "VBM / s", "t",
                               tmp_path / "c.png", lines=lines["M"], unit="N m")
     assert figs[-1].axes[0].get_xlabel().startswith("x (m")
+
+
+def test_rao_is_the_dataset_of_rao_nc_with_heave_and_pitch(run_and_file):
+    """hydroelastic.rao: rao.nc's Dataset; heave and pitch RAOs beside the section loads,
+    co-simulation and FD, the FD heave / A equal to the reference's |heave| / A."""
+    r, ds, _ = run_and_file
+    rao = hydroelastic.rao(CASE, "modal", [1.0], processes=1)
+    assert isinstance(rao, xr.Dataset)
+    for name in ("heave_rao", "heave_rao_fd", "pitch_rao", "pitch_phase_fd",
+                 "bending_moment_rao", "deflection_rao_fd"):
+        assert name in rao, name
+    assert rao["heave_rao"].dims == ("structure", "lambda_over_L")
+    ref = hydroelastic.reference(CASE, "modal", 1.0)
+    A = hydroelastic.load_case(CASE).wave_amplitude
+    assert float(rao["heave_rao_fd"][0, 0]) == pytest.approx(
+        float(ref["heave_amplitude"][0]) / A, rel=1e-12)
+    assert float(rao["pitch_phase_fd"][0, 0]) == pytest.approx(
+        float(ref["pitch_phase"][0]), abs=1e-9)
+    # co-simulation at T/50: heave (small at lambda/L = 1, 0.083 A) within 0.4 %
+    assert float(rao["heave_rao"][0, 0]) == pytest.approx(float(rao["heave_rao_fd"][0, 0]),
+                                                          rel=1e-2)
+    j = hydroelastic.load_case(CASE).midship_section
+    assert float(rao["bending_moment_phase_fd"][0, 0, j]) == pytest.approx(
+        float(ds["bending_moment_phase_fd"][j]), abs=1e-9)
+
+
+def test_case_sweep_has_no_float_noise():
+    from hydroelastic.studies.sweeps import case_sweep
+    lols = case_sweep(hydroelastic.load_case(CASE))
+    assert all(repr(v) == repr(round(v, 12)) and len(repr(v)) <= 6 for v in lols), lols

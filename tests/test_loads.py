@@ -55,6 +55,7 @@ def records(tmp_path_factory):
 
 
 def _row(rec, q, x):
+    q = "w_elastic" if q == "w" else q             # the design loads name the kind
     return next(r for r in rec["short_term"] if r["quantity"] == q and r["x_section"] == x)
 
 
@@ -202,7 +203,7 @@ def test_sea_states_command_writes_design_values_and_resumes(tmp_path, capsys, c
         assert (out / name).is_file(), name
     rows = list(read_csv_rows(out / "short_term.csv"))
     assert len(rows) == 2 * 3 * len(case.x_sections)               # M, V and w
-    assert {r["unit"] for r in rows if r["quantity"] == "w"} == {"m"}
+    assert {r["unit"] for r in rows if r["quantity"] == "w_elastic"} == {"m"}
     x = repr(case.x_sections[case.midship_section])
     spr = next(r for r in rows if r["name"] == "springing" and r["quantity"] == "M"
                and r["x_section"] == x)

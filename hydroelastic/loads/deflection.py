@@ -45,6 +45,14 @@ def deflection_kind(case) -> str:
     return kind
 
 
+def quantity_label(q: str, kind: str = "elastic") -> str:
+    """The name of a quantity in the design-load tables (``short_term.csv`` column
+    ``quantity``): ``M``, ``V`` as they are, the deflection named after its kind,
+    ``w_elastic`` (the girder's) or ``w_total`` (rigid motion included, what the run and
+    RAO files call ``deflection``), so that the two are never confused."""
+    return f"w_{kind}" if q == "w" else q
+
+
 def rigid_line(case, x=None) -> np.ndarray:
     """The rigid-body fields at the points x (m, default the output sections), (2, n_x):
     1 (heave) and x - x_G (pitch), x_G the centre of gravity of the case's beam (cached

@@ -93,14 +93,17 @@ def analyse_record(rec: dict, transfer, case, *, split_fraction=short_term.SPLIT
     base = dict(name=rec["name"], group=rec.get("group", rec["name"]), seed=rec["seed"],
                 duration_stats_s=duration, split_omega=split)
     rows, frows, peaks = [], [], {}
-    series = record_series(rec, case, getattr(transfer, "deflection", "elastic"))
+    from .deflection import quantity_label
+    kind = getattr(transfer, "deflection", "elastic")
+    series = record_series(rec, case, kind)
+    label = lambda q: quantity_label(q, kind)           # noqa: E731 - w_elastic, w_total
     arrays = {q: ([], []) for q in series}
     for q, Y in series.items():
         Y = Y[sel]
         for j, x in enumerate(xs):
             fd = _fd_row(sp, q, j)
             st = short_term.record_statistics(Y[:, j], dt, split, sigma_fd=fd["fd_std"])
-            rows.append(dict(base, quantity=q, unit=spectral.UNITS[q], x_section=x,
+            rows.append(dict(base, quantity=label(q), unit=spectral.UNITS[q], x_section=x,
                              x_over_L=x / case.length, **_td_row(st), **fd))
             arrays[q][0].append(st["_peaks"])
             arrays[q][1].append(st["_troughs"])
@@ -264,7 +267,8 @@ def write_state(result: dict, rec: dict, out_dir, case, figures: bool = True) ->
     num = [c for c in SHORT_TERM_COLUMNS if c not in ("name", "group", "quantity", "unit",
                                                      "x_section", "x_over_L")]
     for q in sp.S:
-        rows = [r for r in result["short_term"] if r["quantity"] == q]
+        rows = [r for r in result["short_term"] if r["quantity"] in (q, f"{q}_elastic",
+                                                                     f"{q}_total")]
         if not rows:                  # a record without the deflection (resumed, older)
             continue
         for c in num:
