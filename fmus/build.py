@@ -25,9 +25,9 @@ This is the builder of the FMU runtime; what goes into an FMU (its
   and raises "Failed to instantiate model").
 
 An FMU is rebuilt only when its build key (code hash, case key, options,
-database key) differs from the one stored beside it, or when the archive is not the
-one its build wrote (its SHA-256, recorded beside it, differs: a truncated or emptied
-file is rebuilt, never reused; :func:`is_current`).
+database key) differs from the one stored beside it, or when the archive is not
+whole (its SHA-256 recorded at the build differs and a zip check fails: a truncated,
+emptied or corrupt file is rebuilt, never reused; :func:`is_current`).
 """
 from __future__ import annotations
 
@@ -223,24 +223,22 @@ def _write_beside(path: Path, text: str) -> None:
 
 
 def is_current(dest, key: str) -> bool:
-    """Whether the FMU ``dest`` was built with ``key`` and is the archive that build wrote.
+    """Whether the FMU ``dest`` was built with ``key`` and is a whole archive.
 
-    The key file beside it (``.fmu.key``) must hold ``key``, and the archive must match
-    the SHA-256 recorded beside it at the build (``.fmu.sha256``): a truncated, emptied
-    or replaced archive is not current (a warning; the caller rebuilds it).  An archive
-    built before the hashes were recorded is checked as a zip (every member's CRC) and
-    its hash recorded (where the folder can be written)."""
+    The key file beside it (``.fmu.key``) must hold ``key``; the archive must match the
+    SHA-256 recorded beside it at the build (``.fmu.sha256``), or else be a whole zip
+    (every member's CRC): a truncated, emptied or corrupt archive is not current (a
+    warning; the caller rebuilds it).  A whole archive whose hash differs (another
+    process rebuilt it since, or a cache of before the hashes) is kept and its hash
+    recorded (where the folder can be written)."""
     dest = Path(dest)
     key_file, sha_file = dest.with_suffix(".fmu.key"), dest.with_suffix(".fmu.sha256")
     try:
         if not (dest.is_file() and key_file.is_file()) or key_file.read_text() != key:
             return False
-        if sha_file.is_file():
-            if archive_hash(dest) == sha_file.read_text().strip():
-                return True
-            LOG.warning("%s is not the archive its build wrote (SHA-256 differs from %s: "
-                        "truncated or changed): rebuilt", dest, sha_file.name)
-            return False
+        sha = archive_hash(dest)
+        if sha_file.is_file() and sha_file.read_text().strip() == sha:
+            return True
         with zipfile.ZipFile(dest) as zf:
             bad = zf.testzip()
         if bad is not None:
@@ -249,7 +247,7 @@ def is_current(dest, key: str) -> bool:
         LOG.warning("%s is unreadable or not a whole FMU archive (%s): rebuilt", dest, err)
         return False
     try:
-        _write_beside(sha_file, archive_hash(dest))
+        _write_beside(sha_file, sha)
     except OSError as err:
         LOG.info("could not record the SHA-256 of %s: %s", dest, err)
     return True

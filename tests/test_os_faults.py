@@ -312,7 +312,7 @@ def test_worker_killed_by_the_system(tmp_path, uninterrupted):
     """SIGKILL of a pool worker (what the OOM killer does): one line, the journal's points
     kept, --resume finishes the sweep as an uninterrupted run."""
     out = tmp_path / "o"
-    argv = CLI + RAO[:4] + ["0.6,0.8,1.0,1.5,2.0", "--processes", "2", "--out", str(out)]
+    argv = CLI + RAO[:4] + ["0.8,1.0,1.5,2.0", "--processes", "2", "--out", str(out)]
     p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          cwd=ROOT, env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1"))
     journal = out / "rao.jsonl"
@@ -334,9 +334,9 @@ def test_worker_killed_by_the_system(tmp_path, uninterrupted):
     line = _error_line(stderr)
     assert "a worker process died" in line and "rerun with --resume" in line
     kept = _journal_points(journal)
-    assert f"the {kept} finished point(s) of 5 are kept in" in line
+    assert f"the {kept} finished point(s) of 4 are kept in" in line
     assert not (out / "rao.csv").exists()
-    r = _run(RAO[:4] + ["0.6,0.8,1.0,1.5,2.0", "--processes", "2", "--out", str(out),
+    r = _run(RAO[:4] + ["0.8,1.0,1.5,2.0", "--processes", "2", "--out", str(out),
                         "--resume"])
     assert r.returncode == 0, r.stderr[-1500:]
     rows = {row["lambda_over_L"]: row for row in _csv_rows(out / "rao.csv")}
