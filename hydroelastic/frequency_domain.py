@@ -174,6 +174,10 @@ def reference_dataset(case, structure: str, database: xr.Dataset, omegas, *,
     from .results import deflection, deflection_points, provenance
     import dataclasses
     case = resolve(case)
+    if amplitude is not None and not (isinstance(amplitude, (int, float, np.floating)) and
+                                      not isinstance(amplitude, bool) and
+                                      math.isfinite(amplitude) and amplitude > 0):
+        raise ValueError(f"amplitude = {amplitude!r}; allowed: one number > 0 m")
     omegas = np.sort(np.atleast_1d(np.asarray(omegas, dtype=float)))
     if x_sections is not None:
         xs = np.asarray(x_sections, float).ravel()

@@ -69,8 +69,9 @@ def deflection_points(case, extra=()) -> tuple:
     Parameters
     ----------
     case : hydroelastic.case.Case
-    extra : sequence of float
-        Points besides the output sections (m, in the case frame).
+    extra : float or sequence of float
+        Points besides the output sections (m, in the case frame); a string is refused
+        (its characters would be read as points).
 
     Returns
     -------
@@ -83,6 +84,14 @@ def deflection_points(case, extra=()) -> tuple:
         shares its RAO column tag (:func:`section_tag`, x/L to 3 decimals) with another
         point; more than :data:`MAX_DEFLECTION_POINTS` points.
     """
+    if isinstance(extra, (str, bytes)):
+        raise ValueError(f"deflection points {extra!r} is a string; allowed: a sequence of "
+                         f"numbers x (m), e.g. [100.0, 150.0]")
+    extra = [extra] if np.ndim(extra) == 0 else list(np.ravel(extra)) \
+        if isinstance(extra, np.ndarray) else list(extra)
+    for v in extra:
+        if isinstance(v, (str, bytes, bool)) or np.ndim(v) != 0:
+            raise ValueError(f"deflection point {v!r}; allowed: a number x (m)")
     extra = [float(v) for v in extra]
     if len(extra) > MAX_DEFLECTION_POINTS:
         raise ValueError(f"{len(extra)} deflection points; allowed: at most "

@@ -103,6 +103,30 @@ def test_contradicting_options_are_refused():
         hydroelastic.reference(CASE, "modal", [[1.0]])
 
 
+@pytest.mark.parametrize("options, needle", [
+    (dict(amplitude="1"), "amplitude = '1' is str; allowed: one number > 0 m"),
+    (dict(steepness=[0.05]), "steepness = [0.05] is list"),
+    (dict(periods="40"), "periods = '40' is str"),
+    (dict(dt=True), "dt = True is bool"),
+    (dict(dt=-0.1), "dt = -0.1; allowed: a finite number > 0 s"),
+    (dict(deflection_x="100"), "deflection points '100' is a string"),
+    (dict(deflection_x=[100.0, "x"]), "deflection point 'x'; allowed: a number x (m)"),
+])
+def test_wrong_types_of_options_are_one_line(options, needle):
+    """Another member of the class: a string where a number is meant ("100" as
+    deflection points would have been the points 1, 0, 0 m)."""
+    with pytest.raises(ValueError) as info:
+        hydroelastic.run(CASE, "modal", 1.0, **options)
+    assert needle in str(info.value) and "\n" not in str(info.value)
+
+
+def test_reference_options_are_checked():
+    with pytest.raises(ValueError, match="amplitude = -1.0; allowed: one number > 0 m"):
+        hydroelastic.reference(CASE, "modal", 1.0, amplitude=-1.0)
+    ref = hydroelastic.reference(CASE, "modal", 1.0, deflection_x=143.3)   # one number
+    assert 143.3 in ref["x_deflection"].values
+
+
 def test_equal_values_are_not_contradictions(run_and_file):
     """The run's own wave frequency, or parameters it does not set, pass."""
     from hydroelastic.studies.runs import check_run_parameters

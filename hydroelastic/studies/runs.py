@@ -90,6 +90,10 @@ def wave_amplitude(case, lambda_over_L: float, amplitude=None, steepness=None) -
     if amplitude is not None and steepness is not None:
         raise ValueError("give the wave amplitude or the steepness, not both")
     if steepness is not None:
+        steepness = real_number(steepness, "steepness", unit=" (H / lambda)")
+    if amplitude is not None:
+        amplitude = real_number(amplitude, "amplitude", unit=" m")
+    if steepness is not None:
         if not (0 < steepness < 1 / 7):
             raise ValueError(f"steepness H/lambda = {steepness}; allowed: 0 < H/lambda < 1/7 "
                              f"(the breaking limit)")
@@ -130,6 +134,23 @@ def lambda_value(value, name: str = "lambda_over_L") -> float:
         raise ValueError(f"{name} = {value!r}; allowed: one number lambda / L > 0") from None
     if not (math.isfinite(v) and v > 0):
         raise ValueError(f"{name} = {value!r}; allowed: a finite number lambda / L > 0")
+    return v
+
+
+def real_number(value, name: str, *, unit: str = "", integer: bool = False) -> float:
+    """A run option that must be one finite number > 0 (``amplitude``, ``steepness``,
+    ``dt``, ``periods``): a string, a bool or a sequence is refused in one line naming
+    the option (a string "0.1" would have run, ``"40"`` failed deep inside)."""
+    if isinstance(value, (str, bytes, bool, np.bool_)) or np.ndim(value) != 0:
+        raise ValueError(f"{name} = {value!r} is {type(value).__name__}; allowed: one "
+                         f"number > 0{unit}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r}; allowed: one number > 0{unit}") from None
+    if not (math.isfinite(v) and v > 0) or (integer and v != int(v)):
+        raise ValueError(f"{name} = {value!r}; allowed: a finite "
+                         f"{'whole ' if integer else ''}number > 0{unit}")
     return v
 
 
@@ -353,6 +374,9 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
     from ..case import resolve
     from .database_range import check_waves
     lambda_over_L = lambda_value(lambda_over_L)
+    if dt is not None:
+        dt = real_number(dt, "dt", unit=" s")
+    periods = real_number(periods, "periods", unit=" (wave periods)")
     xw = deflection_points(resolve(case), deflection_x)       # bad points fail first
     if prepared is None:            # waves and amplitude before any database build
         c0 = resolve(case)
