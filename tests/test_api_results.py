@@ -345,3 +345,8 @@ def test_case_sweep_has_no_float_noise():
     from hydroelastic.studies.sweeps import case_sweep
     lols = case_sweep(hydroelastic.load_case(CASE))
     assert all(repr(v) == repr(round(v, 12)) and len(repr(v)) <= 6 for v in lols), lols
+
+
+def test_cli_sweep_has_no_float_noise():
+    from hydroelastic.cli.common import lambdas
+    assert lambdas("0.3:3.0:28")[1] == 0.4 and repr(lambdas("0.3:3.0:28")[1]) == "0.4"

@@ -31,7 +31,8 @@ def lambdas(text, option: str = "--lambda-over-L") -> list:
             a, b, n = float(parts[0]), float(parts[1]), parts[2]
             if not n.strip().isdigit() or int(n) < 1:
                 raise ValueError
-            values = list(np.linspace(a, b, int(n)))
+            from ..studies.sweeps import even_sweep
+            values = even_sweep(a, b, int(n))
         else:
             values = [float(v) for v in text.split(",")]
     except ValueError:
@@ -125,6 +126,9 @@ def out_file(path, suffix: str) -> Path:
     if out.is_dir():
         raise ValueError(f"--out {str(out)!r} is a folder; give a file name ending in "
                          f"{suffix}")
+    if out.exists() and not out.is_file():       # a device, a pipe: never replaced
+        raise ValueError(f"--out {str(out)!r} exists and is not a regular file (a device, "
+                         f"a pipe or a socket); give a file name ending in {suffix}")
     outlock.hold(out.with_name(f".{out.name}.lock"), shown=out)
     return out
 

@@ -139,11 +139,16 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
     return rows
 
 
+def even_sweep(first: float, last: float, count: int) -> list[float]:
+    """``count`` evenly spaced lambda / L from ``first`` to ``last`` (inclusive), rounded
+    to 12 decimals so that a file writes 0.4, not 0.39999999999999997 (the one place:
+    the case's sweep and ``--lambda-over-L first:last:count``)."""
+    return [round(float(v), 12) for v in np.linspace(float(first), float(last), int(count))]
+
+
 def case_sweep(case) -> list[float]:
-    """The case's ``[waves] lambda_over_L`` sweep (first, last, count): evenly spaced
-    lambda / L, rounded to 12 decimals so that a file writes 0.4, not 0.39999999999999997."""
-    first, last, n = case.lambda_over_L
-    return [round(float(v), 12) for v in np.linspace(first, last, int(n))]
+    """The case's ``[waves] lambda_over_L`` sweep (first, last, count): :func:`even_sweep`."""
+    return even_sweep(*case.lambda_over_L)
 
 
 def at_case_amplitude(case, rows) -> list[dict]:
