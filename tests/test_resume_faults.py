@@ -392,6 +392,39 @@ def test_two_concurrent_runs_into_one_folder(tmp_path):
     assert not (out / LOCK_NAME).exists()
 
 
+def _race(lock, barrier):
+    from hydroelastic.cli import outlock
+    outlock._HELD.clear()                      # a fresh process of its own
+    barrier.wait()
+    try:
+        outlock.hold(lock)
+        got = "held"
+        time.sleep(1.0)                        # hold it while the others try
+        outlock.release_all()
+    except outlock.OutputBusy as err:
+        got = str(err)
+    (lock.parent / f"result.{os.getpid()}").write_text(got)
+    os._exit(0)
+
+
+def test_runs_starting_at_the_same_instant_take_the_lock_once(tmp_path):
+    """Eight processes take one --out lock at once (the check and the take under the
+    folder's flock): exactly one holds it, the seven others are refused."""
+    import multiprocessing as mp
+    ctx = mp.get_context("fork")
+    barrier = ctx.Barrier(8)
+    procs = [ctx.Process(target=_race, args=(tmp_path / LOCK_NAME, barrier))
+             for _ in range(8)]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(timeout=60)
+    got = [f.read_text() for f in tmp_path.glob("result.*")]
+    assert len(got) == 8 and got.count("held") == 1, got
+    assert all("is in use by another run" in g for g in got if g != "held")
+    assert not (tmp_path / LOCK_NAME).exists()
+
+
 # --- names from data: safe file stems ------------------------------------------------------
 @pytest.mark.parametrize("rows, needle", [
     ("3,10,180,120,../../../escaped\n", "sea state '../../../escaped' (row 2 of sc.csv): "

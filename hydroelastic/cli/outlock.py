@@ -92,13 +92,20 @@ def _read(path: Path):
 
 @contextlib.contextmanager
 def _folder_mutex(folder: Path):
-    """An exclusive flock of the folder while a lock in it is checked and taken."""
-    fd = os.open(folder, os.O_RDONLY)
+    """An exclusive flock of the folder while a lock in it is checked and taken (none on
+    a file system without flock: the lock file alone then)."""
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX)
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        fd = None
+    try:
+        if fd is not None:
+            with contextlib.suppress(OSError):
+                fcntl.flock(fd, fcntl.LOCK_EX)
         yield
     finally:
-        os.close(fd)                   # releases the flock
+        if fd is not None:
+            os.close(fd)               # releases the flock
 
 
 def hold(lock: Path, option: str = "--out", shown=None) -> None:
