@@ -148,6 +148,21 @@ def test_out_under_a_file(capsys, tmp_path, command):
     assert (tmp_path / "f").read_text() == "x"
 
 
+def test_out_file_that_is_a_pipe_is_never_replaced(capsys, tmp_path):
+    fifo = tmp_path / "modes.csv"
+    os.mkfifo(fifo)
+    _check(["modes", "--out", str(fifo)], capsys, 2, "exists and is not a regular file")
+    assert fifo.is_fifo()
+    _no_partials(tmp_path)
+
+
+def test_empty_out(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _check(["reference", "--structure", "modal", "--out", ""], capsys, 2,
+           "--out '' is empty; give a folder")
+    assert list(tmp_path.iterdir()) == []
+
+
 @needs_mounts
 def test_read_only_out(tmp_path):
     ro = tmp_path / "ro"

@@ -126,6 +126,9 @@ def out_file(path, suffix: str) -> Path:
     if out.is_dir():
         raise ValueError(f"--out {str(out)!r} is a folder; give a file name ending in "
                          f"{suffix}")
+    if out.exists() and not out.is_file():       # a device, a pipe: never replaced
+        raise ValueError(f"--out {str(out)!r} exists and is not a regular file (a device, "
+                         f"a pipe or a socket); give a file name ending in {suffix}")
     outlock.hold(out.with_name(f".{out.name}.lock"), shown=out)
     return out
 

@@ -120,6 +120,9 @@ def probe_out(path, option: str = "--out") -> Path:
     where the folder should be is a ValueError naming ``option``, the path and the
     fault."""
     from orchestrator.files import probe_folder
+    if not str(path).strip():
+        raise ValueError(f"{option} {str(path)!r} is empty; give a folder (an unset shell "
+                         f"variable?)")
     out = Path(path)
     try:
         if out.is_symlink() and not out.exists():
