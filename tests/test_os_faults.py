@@ -10,7 +10,6 @@ read-only and full file systems are real tmpfs mounts in a private mount namespa
 (``unshare -m``; skipped with the reason where that is not allowed).
 """
 import csv
-import json
 import os
 import resource
 import shutil
