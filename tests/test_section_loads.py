@@ -77,8 +77,8 @@ def test_the_free_ends_carry_no_load(feeder, basis):
 def test_modal_and_fe_agree_on_a_non_uniform_ship(feeder):
     """The acceptance of issue 21, section 1: on the feeder (mass jumps, EI kinks, the
     case's 6 elastic modes, 20 elements) modal and FE differ by < 3 % of the peak VSF and
-    < 2 % of the peak VBM at every output section for lambda/L 0.5-2 (measured: 1.14 % and
-    1.02 %); the mode-displacement recovery misses the VSF by ~50 % (the test can fail)."""
+    < 2 % of the peak VBM at every output section for lambda/L 0.5-2 (measured: 1.18 % and
+    0.71 %); the mode-displacement recovery misses the VSF by 51-72 % (the test can fail)."""
     case, db = feeder
     om = _omegas(case)
     fe = response(case, "fem", db["stations"], om)

@@ -195,10 +195,15 @@ def check_states(case, states, database, dt=None) -> None:
         if lo < om.min() - 1e-9 or hi > om.max() + 1e-9:
             tp_lo = 2 * math.pi * COMPONENT_RANGE[1] / om.max()
             tp_hi = 2 * math.pi * COMPONENT_RANGE[0] / om.min()
+            allowed = (f"allowed Tp {inward(tp_lo, tp_hi)} s for case {case.name!r}"
+                       if tp_lo <= tp_hi else
+                       f"no Tp fits: the spectrum's components span a factor "
+                       f"{COMPONENT_RANGE[1] / COMPONENT_RANGE[0]:.3g} in frequency, the "
+                       f"database {om.max() / om.min():.3g}; widen hydro.omega_min / "
+                       f"omega_max of case {case.name!r}")
             raise ValueError(f"{where}: Tp = {s['Tp']} s puts wave components at "
                              f"{rounded(lo, -1):g}-{rounded(hi, 1):g} rad/s, outside the "
-                             f"database's {inward(om.min(), om.max())} rad/s; allowed Tp "
-                             f"{inward(tp_lo, tp_hi)} s for case {case.name!r}")
+                             f"database's {inward(om.min(), om.max())} rad/s; {allowed}")
         d = np.abs((heads - s["heading_deg"] + 180.0) % 360.0 - 180.0)
         if d.min() > 1e-6:
             raise ValueError(f"{where}: heading_deg = {s['heading_deg']} is not in the "
