@@ -27,7 +27,7 @@ def case_file(tmp_path_factory):
     d = tmp_path_factory.mktemp("feeder")
     f = d / "feeder.toml"
     f.write_text(FEEDER.read_text().replace("lambda_over_L = [0.5, 2.0, 7]",
-                                            "lambda_over_L = [0.6, 1.8, 3]"))
+                                            "lambda_over_L = [0.5, 2.0, 3]"))
     return f
 
 
@@ -64,7 +64,7 @@ def test_the_whole_chain(case_file, tmp_path, capsys):
     _cli(["rao", *case_arg, "--structure", "both", "--out", str(rao)], capsys)
     rows = _rows(rao / "rao.csv")
     lol = sorted({float(_col(r, "lambda_over_L")) for r in rows})
-    assert lol == pytest.approx([0.6, 1.2, 1.8], rel=1e-12)
+    assert lol == pytest.approx([0.5, 1.25, 2.0], rel=1e-12)
     by = {(r["structure"], float(_col(r, "lambda_over_L"))): r for r in rows}
     vsf = [k for k in rows[0] if k.startswith("V_nd@") and not k.endswith("_fd")]
     vbm = [k for k in rows[0] if k.startswith("M_nd@") and not k.endswith("_fd")]
