@@ -350,3 +350,26 @@ def test_case_sweep_has_no_float_noise():
 def test_cli_sweep_has_no_float_noise():
     from hydroelastic.cli.common import lambdas
     assert lambdas("0.3:3.0:28")[1] == 0.4 and repr(lambdas("0.3:3.0:28")[1]) == "0.4"
+
+
+def test_rao_figure_dense_curve_and_physical_units(monkeypatch, tmp_path):
+    from hydroelastic.cli.sweeps import _dense_raos
+    from hydroelastic.plots import common, paper
+    figs = []
+    for mod in (paper, common):
+        monkeypatch.setattr(mod, "save", lambda fig, path, dpi=None: figs.append(fig))
+    case = hydroelastic.load_case(CASE)
+    j = case.midship_section
+    dense = _dense_raos(case, ("modal",), [0.6, 1.8], j, j, False)
+    lol, rao = dense["M"]["modal"]
+    assert len(lol) == 100 and 0.6 - 1e-9 <= lol.min() and lol.max() <= 1.8 + 1e-9
+    table = [dict(structure="modal", lambda_over_L=v, M=float(np.interp(v, lol[::-1],
+                                                                        rao[::-1])),
+                  M_fd=float(np.interp(v, lol[::-1], rao[::-1]))) for v in (0.6, 1.2, 1.8)]
+    f = case.scales()["M"] / case.wave_amplitude
+    paper.rao_figure(table, "M", "VBM / A (N m/m)", "t", tmp_path / "r.png", factor=f,
+                     lines=dense["M"])
+    line = figs[-1].axes[0].lines[0]
+    assert len(line.get_xdata()) == 100
+    np.testing.assert_allclose(line.get_ydata(), rao * f)
+    assert 1e8 < max(line.get_ydata()) < 1e9            # paper_barge: 7.4e8 N m per m

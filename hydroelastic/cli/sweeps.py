@@ -4,11 +4,38 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import numpy as np
+
 from .common import (Bar, add_case, add_coarse, add_deflection_x, add_froude_krylov,
                      add_radiation, add_structure, add_wave_options, case_lambdas,
                      check_wave_options, deflection_x, out_folder, positive_float,
                      positive_int, write_csv)
 from .loads import add_design_options
+
+
+#: points of the frequency-domain curves of the RAO figures
+DENSE_RAO_POINTS = 100
+
+
+def _dense_raos(case, kinds, lols, j, jq, coarse) -> dict:
+    """The frequency-domain VBM RAO at section j and VSF RAO at jq of each structure on
+    :data:`DENSE_RAO_POINTS` lambda/L over the sweep (nondimensional, conventions.md
+    section 6): {"M": {structure: (lambda/L, RAO)}, "V": ...}; {} for a single point."""
+    from ..case import basis_of
+    from ..frequency_domain import reference_dataset
+    from ..hydrodynamics.database import load_database
+    out = {"M": {}, "V": {}}
+    if len(set(lols)) < 2:
+        return out
+    grid = np.linspace(min(lols), max(lols), DENSE_RAO_POINTS)
+    sc = case.scales()
+    for s in kinds:
+        db = load_database(case, basis_of(s), coarse=coarse, progress=False)
+        ref = reference_dataset(case, s, db, [case.wave_frequency(v) for v in grid])
+        lol = ref["lambda_over_L"].values
+        out["M"][s] = (lol, ref["bending_moment_amplitude"].values[:, j] / sc["M"])
+        out["V"][s] = (lol, ref["shear_force_amplitude"].values[:, jq] / sc["V"])
+    return out
 
 
 def cmd_rao(args) -> int:
@@ -44,12 +71,20 @@ def cmd_rao(args) -> int:
     j = case.midship_section
     jq = case.section_index(case.length / 4)
     tm, tv = section_tag(xs[j], case.length), section_tag(xs[jq], case.length)
-    plots.rao_figure(table, f"M_nd@{tm}", r"VBM / $\rho g A L^2 B$",
-                     f"{case.name}: VBM RAO at x/L = {tm}", out / "fig5_vbm_rao.png")
-    plots.rao_figure(table, f"V_nd@{tv}", r"VSF / $\rho g A L B$",
-                     f"{case.name}: VSF RAO at x/L = {tv}", out / "fig8_vsf_rao.png")
-    plots.deflection_figure(case, rows, f"{case.name}: deflection amplitude along the hull",
-                            out / "deflection_rao_along.png")
+    phys = getattr(args, "physical_units", False)
+    sc = case.scales()
+    dense = _dense_raos(case, kinds, lols, j, jq, getattr(args, "coarse", False))
+    fm, fv = (sc["M"] / case.wave_amplitude, sc["V"] / case.wave_amplitude) if phys else (1, 1)
+    plots.rao_figure(table, f"M_nd@{tm}", "VBM / A (N m/m)" if phys else
+                     r"VBM / $\rho g A L^2 B$", f"{case.name}: VBM RAO at x/L = {tm}",
+                     out / "fig5_vbm_rao.png", factor=fm, lines=dense["M"])
+    plots.rao_figure(table, f"V_nd@{tv}", "VSF / A (N/m)" if phys else r"VSF / $\rho g A L B$",
+                     f"{case.name}: VSF RAO at x/L = {tv}", out / "fig8_vsf_rao.png",
+                     factor=fv, lines=dense["V"])
+    plots.deflection_figure(case, at_case_amplitude(case, rows) if phys else rows,
+                            f"{case.name}: deflection amplitude along the hull"
+                            + (f" (A = {case.wave_amplitude:g} m)" if phys else ""),
+                            out / "deflection_rao_along.png", physical=phys)
     worst = max(abs(r[f"M_nd@{tm}"] / r[f"M_nd@{tm}_fd"] - 1) for r in table)
     worst_w = max(abs(r[f"w_nd@{tm}"] / r[f"w_nd@{tm}_fd"] - 1) for r in table)
     peak = max(table, key=lambda r: r[f"M_nd@{tm}_fd"])
@@ -130,6 +165,9 @@ def register(sub) -> None:
     add_wave_options(s, every_point=True)
     add_coarse(s)
     add_deflection_x(s)
+    s.add_argument("--physical-units", action="store_true",
+                   help="figures per m of wave amplitude (N m/m, N/m) and x in m "
+                        "(default: nondimensional, docs/conventions.md section 6)")
     s.add_argument("--out", default="results/rao")
     s.add_argument("--resume", action="store_true",
                    help="keep the points already in OUT/rao.jsonl, run the rest")

@@ -10,18 +10,24 @@ from ..results import deflection_line_x
 from .common import COLORS, STYLE, _finish, save
 
 
-def rao_figure(table, column, ylabel, title, path):
-    """RAO vs lambda/L: time-domain markers, frequency-domain lines, per structure."""
+def rao_figure(table, column, ylabel, title, path, factor: float = 1.0, lines=None):
+    """RAO vs lambda/L: time-domain markers, frequency-domain lines, per structure;
+    ``factor`` multiplies the table's nondimensional values (physical units on request:
+    the scale over A, e.g. rho g L^2 B for the VBM per m of wave amplitude); ``lines``:
+    structure -> (lambda/L, nondimensional RAO) of a dense frequency-domain curve (else
+    the curve joins the sweep's points)."""
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     for s in ("modal", "fem"):
         rows = sorted((r for r in table if r["structure"] == s), key=lambda r: r["lambda_over_L"])
         if not rows:
             continue
         x = [r["lambda_over_L"] for r in rows]
-        ax.plot(x, [r[column + "_fd"] for r in rows], "-", color=STYLE[s]["color"], lw=1.2,
-                label=STYLE[s]["label"] + ", frequency domain")
-        ax.plot(x, [r[column] for r in rows], "o", color=STYLE[s]["color"], ms=4,
-                mfc="none", label=STYLE[s]["label"] + ", co-simulation")
+        xl, yl = lines[s] if lines and s in lines else (x, [r[column + "_fd"] for r in rows])
+        ax.plot(xl, np.asarray(yl) * factor, "-", color=STYLE[s]["color"],
+                lw=1.2, label=STYLE[s]["label"] + ", frequency domain")
+        ax.plot(x, [r[column] * factor for r in rows], ls="none", color=STYLE[s]["color"],
+                mfc="none", label=STYLE[s]["label"] + ", co-simulation",
+                **MARKS.get(s, dict(marker="o", ms=4)))
     return _finish(fig, ax, r"$\lambda / L$", ylabel, title, path)
 
 
