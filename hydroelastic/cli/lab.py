@@ -46,6 +46,7 @@ def cmd_coupling_run(args) -> int:
     from ..studies.prepare import prepare
     check_periods(args.periods)
     case = resolve(args.case)
+    out = None if args.out is None else out_folder(args.out)     # checked before the work
     p = prepare(case, args.structure, args.build_dir)
     changes = {}
     for key in ("relaxation", "extrapolation", "omega0", "tolerance", "reuse",
@@ -60,7 +61,7 @@ def cmd_coupling_run(args) -> int:
     r = run_cell(p.structure_fmu, p.hydro_fmu, case, variant=args.variant, scheme=sch,
                  steps_per_period=args.steps, scale=args.scale, ratio_by=args.ratio_by,
                  periods=args.periods, reference=ref,
-                 out_dir=None if args.out is None else out_folder(args.out))
+                 out_dir=out)
     ratios = mass_ratios(case, args.structure, p.database, scale=args.scale,
                          ratio_by=args.ratio_by)
     rho = predicted_rho(case, args.structure, p.database, args.variant, sch, r["dt"],
