@@ -248,7 +248,8 @@ def test_rao_resume_of_a_broken_journal(tmp_path, capsys, caplog, rao_whole, dam
     assert len(_lines(j)) == n                                  # nothing ran again
 
 
-def test_long_term_refuses_a_sea_states_folder_of_another_structure(tmp_path, capsys, scatter):
+def test_long_term_refuses_a_sea_states_folder_of_another_structure(tmp_path, capsys, scatter,
+                                                                    other_run):
     long = str(scatter / "long.csv")
     fem, modal = tmp_path / "fem", tmp_path / "modal"
     _ok([*SEA, "--scatter", scatter / "sc.csv", "--structure", "fem", "--out", fem], capsys)
@@ -260,6 +261,11 @@ def test_long_term_refuses_a_sea_states_folder_of_another_structure(tmp_path, ca
     _ok(["long-term", "--scatter", "standin-nns", "--partial-spectra", "--sea-states", modal,
          "--out", tmp_path / "lt"], capsys)
     assert (tmp_path / "lt" / "return_values_td.csv").is_file()
+    _foreign_lock(modal / LOCK_NAME, other_run.pid)           # a run still writing it
+    _refused(["long-term", "--scatter", "standin-nns", "--partial-spectra", "--sea-states",
+              modal, "--out", tmp_path / "lt3"], capsys, "is being written by a running run",
+             f"pid {other_run.pid}")
+    (modal / LOCK_NAME).unlink()
     # another case (its key in the record's journal_key), a missing record
     other = tmp_path / "other"
     shutil.copytree(modal, other)

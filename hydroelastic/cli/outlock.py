@@ -109,9 +109,23 @@ def _folder_mutex(folder: Path):
 
 
 def hold(lock: Path, option: str = "--out", shown=None) -> None:
-    """Take the lock file ``lock`` for this process (its folder exists), or raise
-    :class:`OutputBusy` naming the run that holds it.  ``shown``: the path the
-    message names (default the lock's folder)."""
+    """Take a lock file for this process, or refuse naming the run that holds it.
+
+    Parameters
+    ----------
+    lock : path
+        The lock file (its folder exists): ``<out>/.hydroelastic.lock`` or
+        ``.<name>.lock`` beside an ``--out`` file.
+    option : str
+        The option the message names.
+    shown : path, optional
+        The path the message names (default the lock's folder).
+
+    Raises
+    ------
+    OutputBusy
+        A running process holds the lock (one line: its pid, start, command).
+    """
     lock = Path(lock)
     real = os.path.realpath(lock)
     if real in _HELD:
