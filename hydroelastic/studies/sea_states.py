@@ -451,16 +451,13 @@ def write_summary(rows, out_dir) -> Path:
 def write_series(r, out_dir, key: str | None = None) -> Path:
     """``vbm_<name>.csv`` and ``vbm_<name>.nc`` of one sea state; ``key`` (its journal
     key) goes into the NetCDF's ``journal_key`` attribute, so that a resume knows the
-    files are the point's (:func:`series_belongs`).  The CSV is written first: a
-    NetCDF file with the key is never beside a CSV of another run."""
+    files are the point's (:func:`series_belongs`).  The NetCDF file is written first:
+    a run that is stopped between the two leaves its own key beside the CSV of the run
+    before, so neither run's journal row takes them (the journal row of a point is
+    appended after both)."""
     import xarray as xr
     out = Path(out_dir)
     stem = f"vbm_{r['name']}"
-    with atomic_path(out / f"{stem}.csv") as tmp, open(tmp, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["time [s]", "eta [m]", "M_mid [N m]"])
-        w.writerows(zip(map(repr, r["time"].tolist()), map(repr, r["eta"].tolist()),
-                        map(repr, r["M"].tolist())))
     sel = r["time"] >= r["t_stats_start"]
     tp = turning_points(r["M"][sel])
     attrs = {c: r[c] for c in SUMMARY_COLUMNS}
@@ -492,6 +489,11 @@ def write_series(r, out_dir, key: str | None = None) -> Path:
     ds = xr.Dataset(data, coords=coords, attrs=attrs)
     with atomic_path(out / f"{stem}.nc") as tmp:
         ds.to_netcdf(tmp)
+    with atomic_path(out / f"{stem}.csv") as tmp, open(tmp, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time [s]", "eta [m]", "M_mid [N m]"])
+        w.writerows(zip(map(repr, r["time"].tolist()), map(repr, r["eta"].tolist()),
+                        map(repr, r["M"].tolist())))
     return out / f"{stem}.nc"
 
 
