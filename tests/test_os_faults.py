@@ -525,6 +525,14 @@ def test_seeds_checked_before_the_batch(capsys, tmp_path, seed, n_seeds, needle)
     assert not list(out.glob("vbm_*")) and not (out / "sea_states.jsonl").exists()
 
 
+@pytest.mark.parametrize("where, needle", [("folder", "is a folder"),
+                                           ("/dev/null", "is not a regular file")])
+def test_scatter_that_is_not_a_file(capsys, tmp_path, where, needle):
+    path = tmp_path if where == "folder" else where
+    _check(["sea-states", "--structure", "modal", "--scatter", str(path), "--out",
+            str(tmp_path / "o")], capsys, 2, "scatter file", needle, "give a CSV file")
+
+
 def test_a_record_too_long_is_refused_before_the_batch(capsys, tmp_path):
     out = tmp_path / "o"
     f = _scatter(tmp_path, "1.0,10,180,120,a\n1.0,10,180,1e9,b\n")

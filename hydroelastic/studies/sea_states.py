@@ -50,7 +50,9 @@ def read_scatter(path) -> list[dict]:
     """Sea states of a scatter CSV (see the module docstring)."""
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"scatter file {str(path)!r} does not exist")
+        what = "is a folder" if path.is_dir() else "is not a regular file" if \
+            path.exists() else "does not exist"
+        raise FileNotFoundError(f"scatter file {str(path)!r} {what}; give a CSV file")
     from ..case_checks import csv_dict_rows
     known = ("Hs", "Tp", "Tz", "heading_deg", "duration_s", "gamma", "spectrum", "seed",
              "name", "n_seeds", "occurrences")
