@@ -300,9 +300,12 @@ def test_amplitude_obeys_the_breaking_limit_of_steepness(barge, tmp_path, capsys
         for w in words:
             assert w in err, (w, err)
     barge.write_text(barge.read_text().replace("amplitude = 1.0", "amplitude = 7.0"))
-    code, out, err = _main(["reference", "--case", str(barge), "--out", str(tmp_path / "a")],
+    code, out, err = _main(["rao", "--case", str(barge), "--out", str(tmp_path / "a")],
                            capsys)
     assert code == 2 and "waves.amplitude = 7 m gives H/lambda = 0.163" in err, err
+    code, out, err = _main(["reference", "--case", str(barge), "--structure", "modal",
+                            "--out", str(tmp_path / "a")], capsys)
+    assert code == 0, err              # the linear reference: RAOs per unit amplitude
 
 
 # --- 2. every BEM solve announced; a singular stations A_inf refused before it ----------
@@ -366,3 +369,19 @@ def test_a_stations_basis_with_panels_as_long_as_the_stations_is_refused_before_
     path.write_text(text.replace("panel_size = 5.0 ", "panel_size = 6.0"))     # fine
     code, out, err = _main(["database", "--case", str(path), "--basis", "stations"], capsys)
     assert code == 1 and "the solve would start here" in err
+
+
+def test_a_mesh_hull_wave_beyond_its_panels_is_refused_before_the_solve(full, capsys,
+                                                                        monkeypatch):
+    """The grid of a mesh hull stops where its panels stop resolving the waves (5 m
+    panels: about 2.09 rad/s); a wave above it is refused before the solve, not after."""
+    monkeypatch.setenv("HYDROELASTIC_CACHE", str(full / "cache"))
+    monkeypatch.setattr("hydroelastic.hydrodynamics.bem.solve", _no_solve)
+    (full / "own.toml").write_text(case_text())
+    code, out, err = _main(["reference", "--case", str(full / "own.toml"), "--structure",
+                            "modal", "--lambda-over-L", "0.05,0.5", "--out",
+                            str(full / "ref")], capsys)
+    assert code == 2, err
+    assert "lambda/L = 0.05 (3.511 rad/s) outside the frequency grid of the database" in err
+    assert "where the panels stop resolving the waves (hydro.omega_max = 4)" in err
+    assert not list((full / "cache").rglob("*.nc"))

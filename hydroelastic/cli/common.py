@@ -56,13 +56,14 @@ def case_lambdas(text, case, option: str = "--lambda-over-L") -> tuple[list, str
     return [float(v) for v in lambdas(text, option)], f"{option} {text}"
 
 
-def check_wave_options(args, case, kinds, lols, where: str) -> None:
+def check_wave_options(args, case, kinds, lols, where: str, amplitude: bool = True) -> None:
     """Before any solve: the waves inside the database range of every structure's basis
-    (named by lambda/L and by ``where`` they come from) and the amplitude or steepness of
-    ``args`` below the breaking limit at every wave."""
+    (named by lambda/L and by ``where`` they come from) and, with ``amplitude`` (a run,
+    not the linear reference), the amplitude or steepness of ``args`` below the breaking
+    limit at every wave."""
     from ..studies.database_range import check_waves
     from ..studies.runs import wave_amplitude
-    for lol in lols:
+    for lol in lols if amplitude else ():
         wave_amplitude(case, lol, amplitude=getattr(args, "amplitude", None),
                        steepness=getattr(args, "steepness", None))
     check_waves(case, kinds, lols, where, coarse=getattr(args, "coarse", False))

@@ -188,7 +188,8 @@ def cmd_reference(args) -> int:
     case = resolve(args.case)
     lols, where = case_lambdas(args.lambda_over_L, case)
     xw = deflection_points(case, deflection_x(args, case))
-    check_wave_options(args, case, structures(args.structure), lols, where)
+    check_wave_options(args, case, structures(args.structure), lols, where,
+                       amplitude=False)          # linear: RAOs per unit amplitude
     out = out_folder(args.out)                  # created, checked writable, before the work
     omegas = [case.wave_frequency(x) for x in lols]
     raw = []

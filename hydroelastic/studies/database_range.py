@@ -8,6 +8,7 @@ hydro.omega_max, for a box capped where its panels stop resolving the waves).
 """
 from __future__ import annotations
 
+import functools
 import logging
 import math
 
@@ -59,18 +60,44 @@ def database_range(case, basis_kind: str, coarse: bool = False) -> tuple[float, 
     if getattr(case, "database", None):     # hydro.database / --database: that file's grid
         from ..interop.use import frequency_range
         return frequency_range(case)
-    key = database_key(case, basis_from_case(case, basis_kind), coarse=coarse)
+    basis = basis_from_case(case, basis_kind)
+    key = database_key(case, basis, coarse=coarse)
     for path in (shipped_path(case.name, basis_kind),
                  default_cache_dir() / f"{case.name}_{basis_kind}_{key}.nc"):
-        if path.is_file() and str(_attrs_of(path).get("database_key")) == key:
-            try:
+        attrs = _attrs_of(path) if path.is_file() else {}
+        sig = attrs.get("basis_signature")
+        if str(attrs.get("database_key")) == key or (sig and str(attrs.get(
+                "database_key")) == database_key(case, basis, coarse=coarse,
+                                                 signature=str(sig))):
+            try:          # (another signature: load_database compares the fields)
                 with xr.open_dataset(path, engine=_engine()) as f:
                     om = f["omega"].values
                 return float(om.min()), float(om.max()), f"the database {path.name}"
             except Exception:       # noqa: BLE001 - unreadable: the load says why
                 break
-    top = build_plan(case, coarse=coarse).omega_top
+    plan = build_plan(case, coarse=coarse)
+    top = plan.omega_top
+    if case.mesh_file is not None:    # the grid stops where the mesh's panels stop resolving
+        from ..hydrodynamics.hull_geometry import _stamp
+        from ..hydrodynamics.mesh import MeshError
+        try:
+            top = min(top, _mesh_top(case.mesh_file, case.mesh_format, case.mesh_scale,
+                                     _stamp(case.mesh_file), case.g))
+        except MeshError:             # the build's own checks say why
+            pass
     return float(case.omega_min), float(top), "the frequency grid of the database"
+
+
+@functools.lru_cache(maxsize=8)
+def _mesh_top(mesh_file, mesh_format, scale, stamp, g) -> float:
+    """The highest frequency the panels of a mesh file resolve (rad/s; as a build's
+    :func:`~hydroelastic.hydrodynamics.database.resolved_omega`), per version of the file."""
+    from ..case_checks import quiet_mesh_reader
+    from ..hydrodynamics.database import resolved_omega
+    from ..hydrodynamics.mesh import load_hull_mesh
+    with quiet_mesh_reader():
+        hull = load_hull_mesh(mesh_file, mesh_format, scale, lid=False, symmetrize=False)
+    return resolved_omega(hull, g)
 
 
 def check_waves(case, structures, lambdas, name: str = "lambda_over_L",
