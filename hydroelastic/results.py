@@ -5,9 +5,11 @@ The master records flat signals (``structure.M[3]``, ``hydro.eta``); this module
 regular-wave run into
 
 - ``bending_moment(time, x)``, ``shear_force(time, x)``, ``deflection(time,
-  x_deflection)`` (the interface displacement reconstructed from the basis, w(x) =
-  sum_i phi_i(x) w_i, :func:`deflection`, at the output sections and any requested
-  points, :func:`deflection_points`), ``heave(time)``, ``pitch(time)``,
+  x_deflection)`` (the total: the interface displacement reconstructed from the basis,
+  w(x) = sum_i phi_i(x) w_i, :func:`deflection`, at the output sections and any
+  requested points, :func:`deflection_points`), ``elastic_deflection(time,
+  x_deflection)`` (the girder's, :mod:`hydroelastic.loads.deflection`),
+  ``heave(time)``, ``pitch(time)``,
   ``modal_amplitude(time, mode)``, ``excitation_force(time, dof)``,
   ``wave_elevation(time)``, with coordinates ``x`` (m) and ``x_over_L``;
 - the steady amplitudes and phases of the co-simulation and of the frequency-domain
@@ -220,7 +222,8 @@ def provenance(case, prepared=None, system=None) -> dict:
 
 
 #: the dimension of each section quantity: the output sections or the deflection points
-SECTION_DIM = {"bending_moment": "x", "shear_force": "x", "deflection": "x_deflection"}
+SECTION_DIM = {"bending_moment": "x", "shear_force": "x", "deflection": "x_deflection",
+               "elastic_deflection": "x_deflection"}
 
 
 def _coords(case, ds, x_deflection):
@@ -269,6 +272,12 @@ def run_dataset(case, ds, prepared, system=None, run=None, status="completed",
                          dict(units="m", long_name="heave at the centre of gravity (up +)"))
         data["pitch"] = ("time", ds["structure.q[2]"].values,
                          dict(units="rad", long_name="pitch (bow up +)"))
+        if "deflection" in data:
+            from .loads.deflection import girder_deflection
+            data["elastic_deflection"] = (("time", "x_deflection"), girder_deflection(
+                data["deflection"][1], data["heave"][1], data["pitch"][1], case, "elastic",
+                x_deflection), dict(units="m", long_name="elastic (girder) deflection: the "
+                                    "total minus the rigid line heave + pitch (x - x_G)"))
     if "hydro.eta" in ds:
         data["wave_elevation"] = ("time", ds["hydro.eta"].values, dict(
             units="m", long_name="incident wave elevation at midship",
@@ -316,7 +325,7 @@ def _csv_columns(out: xr.Dataset):
     for name in ("wave_elevation", "heave", "pitch"):
         if name in out:
             cols.append((f"{name} [{out[name].attrs['units']}]", out[name].values))
-    for name in SECTION_QUANTITIES:
+    for name in (*SECTION_QUANTITIES, "elastic_deflection"):
         if name in out:
             u = out[name].attrs["units"]
             for j, x in enumerate(out[SECTION_DIM[name]].values):

@@ -34,6 +34,14 @@ def test_run_dataset_is_its_netcdf(run_and_file):
     assert ds["bending_moment"].dims == ("time", "x")
     assert ds["bending_moment"].attrs["units"] == "N m"
     assert "wave_elevation" in ds
+    # the total and the girder's deflection named apart: elastic = total - rigid line
+    from hydroelastic.structure import beam_from_case
+    x = ds["x_deflection"].values
+    rigid = ds["heave"].values[:, None] + ds["pitch"].values[:, None] * (
+        x - beam_from_case(hydroelastic.load_case(CASE)).x_g())
+    np.testing.assert_allclose(ds["elastic_deflection"].values,
+                               ds["deflection"].values - rigid, atol=1e-12)
+    assert ds["deflection"].attrs["long_name"].startswith("total")
 
 
 def test_reference_is_sorted_and_has_the_files_phases(run_and_file):
