@@ -381,3 +381,26 @@ def test_rao_figure_dense_curve_and_physical_units(monkeypatch, tmp_path):
     assert len(line.get_xdata()) == 100
     np.testing.assert_allclose(line.get_ydata(), rao * f)
     assert 1e8 < max(line.get_ydata()) < 1e9            # paper_barge: 7.4e8 N m per m
+
+
+def test_run_and_reference_commands_write_unit_headers(tmp_path, capsys):
+    """The CLI's run files (amplitudes.csv, harmonics.csv, the time series) and
+    reference.csv: name [unit], text columns alone, no float noise in lambda/L."""
+    code, out, err = _main(["run", "--structure", "modal", "--lambda-over-L", "1.0",
+                            "--out", str(tmp_path / "run")], capsys)
+    assert code == 0, err
+    code, out, err = _main(["reference", "--lambda-over-L", "0.3:3.0:28", "--out",
+                            str(tmp_path / "ref")], capsys)
+    assert code == 0, err
+    files = sorted(tmp_path.rglob("*.csv"))
+    assert {"amplitudes.csv", "harmonics.csv", "reference.csv"} <= {f.name for f in files}
+    for f in files:
+        assert not bad_headers(f), (f.name, bad_headers(f))
+    h = headers(tmp_path / "run" / "harmonics.csv")
+    assert h[:4] == ["structure", "signal", "unit", "lambda_over_L [-]"] and "h1 [unit]" in h
+    from hydroelastic.results import read_csv_rows
+    rows = read_csv_rows(tmp_path / "ref" / "reference.csv")
+    assert rows[1]["lambda_over_L"] == "0.4"
+    series = headers(next((tmp_path / "run").glob("*_modal_*.csv")))
+    assert "wave_elevation [m]" in series and any(c.startswith("elastic_deflection@x=")
+                                                   for c in series)
