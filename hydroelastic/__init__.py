@@ -25,6 +25,7 @@ scales, FMU interface): ``docs/conventions.md``.
 """
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -41,13 +42,13 @@ __all__ = ["Case", "CaseError", "builtin_cases", "load_case", "run", "rao", "rao
            "reference", "structures", "__version__"]
 
 
-def run(case: str | Case = "paper_barge", structure: str = "modal",
+def run(case: str | os.PathLike | Case = "paper_barge", structure: str = "modal",
         lambda_over_L: float = 1.0, **options: Any) -> WaveRun:
     """One regular head-wave co-simulation: :func:`hydroelastic.studies.runs.wave_run`.
 
     Parameters
     ----------
-    case : str or Case
+    case : str, path or Case
         A built-in case name, a TOML file or a :class:`Case`.
     structure : {"modal", "fem"}
     lambda_over_L : float
@@ -77,7 +78,7 @@ def run(case: str | Case = "paper_barge", structure: str = "modal",
     return wave_run(load_case(case), structure, lambda_over_L, **options)
 
 
-def rao(case: str | Case = "paper_barge", structure: str = "both",
+def rao(case: str | os.PathLike | Case = "paper_barge", structure: str = "both",
         lambda_over_L: float | Sequence[float] | None = None,
         **options: Any) -> xarray.Dataset:
     """The RAOs over lambda/L, co-simulation and frequency domain: the Dataset of
@@ -86,7 +87,7 @@ def rao(case: str | Case = "paper_barge", structure: str = "both",
 
     Parameters
     ----------
-    case : str or Case
+    case : str, path or Case
     structure : {"modal", "fem", "both"}
     lambda_over_L : float or sequence of float, optional
         Default: the case's ``[waves] lambda_over_L``.
@@ -108,7 +109,7 @@ def rao(case: str | Case = "paper_barge", structure: str = "both",
     return rao_dataset(case, at_case_amplitude(case, rows))
 
 
-def rao_rows(case: str | Case = "paper_barge", structure: str = "both",
+def rao_rows(case: str | os.PathLike | Case = "paper_barge", structure: str = "both",
              lambda_over_L: float | Sequence[float] | None = None,
              **options: Any) -> list[dict]:
     """The rows of ``rao.csv`` (:func:`hydroelastic.studies.sweeps.rao_table`), arguments
@@ -133,7 +134,7 @@ def _case_lambdas(case) -> list[float]:
     return case_sweep(case)
 
 
-def reference(case: str | Case = "paper_barge", structure: str = "modal",
+def reference(case: str | os.PathLike | Case = "paper_barge", structure: str = "modal",
               lambda_over_L: float | Sequence[float] | None = (1.0,), *,
               coarse: bool = False, deflection_x: Sequence[float] | None = None,
               **options: Any) -> xarray.Dataset:
@@ -142,7 +143,7 @@ def reference(case: str | Case = "paper_barge", structure: str = "modal",
 
     Parameters
     ----------
-    case : str or Case
+    case : str, path or Case
     structure : {"modal", "fem"}
     lambda_over_L : float or sequence of float, optional
         None: the case's ``[waves] lambda_over_L``.
