@@ -98,6 +98,11 @@ def test_contradicting_options_are_refused():
         hydroelastic.run(CASE, "modal", 1.0, hydro_parameters={"wave_amplitude": 2.0})
     with pytest.raises(ValueError, match="damping_ratio"):
         hydroelastic.run(CASE, "modal", 1.0, structure_parameters={"damping_ratio": 0.05})
+    with pytest.raises(ValueError, match=r"ramp_time'\] = 10000 s: the record holds 40 wave "
+                                         r"periods .* allowed: a shorter ramp or more periods"):
+        hydroelastic.run(CASE, "modal", 1.0, hydro_parameters={"ramp_time": 1e4})
+    with pytest.raises(ValueError, match=r"ramp_time'\] = 'x'; allowed: a finite number"):
+        hydroelastic.run(CASE, "modal", 1.0, hydro_parameters={"ramp_time": "x"})
     for bad, what in (("1.0", "is str"), ([1.0, 2.0], "is a sequence"), (True, "is bool"),
                       (float("nan"), "finite"), (-1.0, "> 0")):
         with pytest.raises(ValueError, match=f"lambda_over_L = .*{re.escape(what)}") as info:

@@ -187,11 +187,15 @@ RUN_STRUCTURE_PARAMETERS = {
 
 
 def check_run_parameters(case, omega: float, A: float, hydro_parameters=None,
-                         structure_parameters=None) -> None:
+                         structure_parameters=None, periods: float | None = None) -> None:
     """Refuse FMU parameters that contradict the run (:data:`RUN_HYDRO_PARAMETERS`,
     :data:`RUN_STRUCTURE_PARAMETERS`): a value other than the one the run sets itself
     (the wave of ``omega`` and amplitude ``A``, head seas, the case's memory time and
     Froude-Krylov model) would leave the amplitude fit and the reference at the old wave.
+
+    A ``ramp_time`` is refused when it is not a finite number >= 0 or, with ``periods``,
+    when the ramp leaves no room for the two fit windows after it (the fit would measure
+    the growing wave: :func:`hydroelastic.studies.checks.short_record`).
 
     Raises
     ------
@@ -199,6 +203,19 @@ def check_run_parameters(case, omega: float, A: float, hydro_parameters=None,
         One line naming the parameter, its value, the run's and what to give instead.
     """
     from ..case import FROUDE_KRYLOV
+    from .checks import short_record
+    ramp = (hydro_parameters or {}).get("ramp_time") if isinstance(hydro_parameters,
+                                                                    dict) else None
+    if ramp is not None:
+        ok = not isinstance(ramp, (str, bytes, bool)) and np.ndim(ramp) == 0
+        if not (ok and math.isfinite(float(ramp)) and float(ramp) >= 0):
+            raise ValueError(f"hydro_parameters['ramp_time'] = {ramp!r}; allowed: a finite "
+                             f"number >= 0 s")
+        T = 2 * math.pi / omega
+        why = None if periods is None else short_record(omega, periods, float(ramp) / T, 4)
+        if why:
+            raise ValueError(f"hydro_parameters['ramp_time'] = {float(ramp):g} s: {why}; "
+                             f"allowed: a shorter ramp or more periods")
     run = dict(wave_frequency=omega, wave_amplitude=A, wave_kind=0, wave_heading=math.pi,
                wave_phase=0.0, memory_time=case.memory_time,
                froude_krylov=list(FROUDE_KRYLOV).index(case.froude_krylov),
@@ -383,13 +400,13 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
         check_run_parameters(with_froude_krylov(c0, froude_krylov),
                              c0.wave_frequency(lambda_over_L),
                              wave_amplitude(c0, lambda_over_L, amplitude, steepness),
-                             hydro_parameters, structure_parameters)
+                             hydro_parameters, structure_parameters, periods)
         check_waves(resolve(case), [structure], [lambda_over_L], "lambda_over_L")
     p = prepared or prepare(with_froude_krylov(case, froude_krylov), structure)
     omega = p.case.wave_frequency(lambda_over_L)
     A = wave_amplitude(p.case, lambda_over_L, amplitude, steepness)
     case = dataclasses.replace(p.case, wave_amplitude=A)     # the scales of this run
-    check_run_parameters(case, omega, A, hydro_parameters, structure_parameters)
+    check_run_parameters(case, omega, A, hydro_parameters, structure_parameters, periods)
     short = check_run(case, structure, p.database, [omega], dt, periods,
                       scheme_name(named_scheme(scheme)), allow_short=allow_short)
     system, p, omega = wave_system(case, structure, lambda_over_L, dt=dt, periods=periods,
