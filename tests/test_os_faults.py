@@ -10,6 +10,7 @@ read-only and full file systems are real tmpfs mounts in a private mount namespa
 (``unshare -m``; skipped with the reason where that is not allowed).
 """
 import csv
+import json
 import os
 import resource
 import shutil
@@ -283,6 +284,34 @@ def test_disk_full_during_a_sweep_keeps_the_points(tmp_path, uninterrupted):
     _no_partials(keep)
     assert r.returncode == 0, r.stderr[-1500:]
     _same_rao(_csv_rows(keep / "resumed.csv"), uninterrupted)
+
+
+@needs_mounts
+def test_disk_full_during_sea_states_keeps_the_finished_one(tmp_path):
+    """Two sea states on a 2.2 MB tmpfs (each writes ~1.5 MB): the first one's files and
+    journal line fit, the second's do not.  The line names the file and the kept point;
+    --resume with space again reruns only the second and takes the first from the
+    journal."""
+    mnt, keep = tmp_path / "mnt", tmp_path / "kept"
+    mnt.mkdir()
+    f = _scatter(tmp_path, "1.0,10,180,120,a\n1.0,12,180,120,b\n")
+    ss = f"sea-states --structure modal --no-figures --scatter {f} --out {mnt}/o"
+    r = _run(None, shell=(
+        f"mount -t tmpfs -o size=2200k tmpfs {mnt} && $HE {ss}; echo status=$?; "
+        f"cp -r {mnt}/o {keep}; mount -o remount,size=8m {mnt} && $HE {ss} --resume && "
+        f"cp {mnt}/o/sea_states.csv {keep}/resumed.csv"))
+    assert "status=1" in r.stdout, r.stderr[-1500:]
+    line = _error_line(r.stderr)
+    assert "no space left on the device" in line and "[ENOSPC]" in line
+    assert "the 1 finished point(s) are kept in" in line and "sea_states.jsonl" in line
+    _no_partials(keep)
+    kept = [json.loads(ln)["row"] for ln in (keep / "sea_states.jsonl").read_text()
+            .splitlines() if ln.strip()]
+    assert len(kept) == 1 and (keep / f"vbm_{kept[0]['name']}.nc").is_file()
+    assert r.returncode == 0, r.stderr[-1500:]
+    rows = {row["name"]: row for row in _csv_rows(keep / "resumed.csv")}
+    assert set(rows) == {"a", "b"}
+    assert float(rows[kept[0]["name"]]["std_M"]) == kept[0]["std_M"]
 
 
 @needs_mounts
