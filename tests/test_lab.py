@@ -8,7 +8,6 @@ grid, the structure-side variant over the whole grid, the observed order of
 hold vs linear extrapolation, and the ``coupling-study`` command on a small
 grid.  The measured numbers are printed (``pytest -s``).
 """
-import csv
 import math
 
 import numpy as np
@@ -232,7 +231,9 @@ def test_coupling_study_command_writes_csv_heat_maps_and_verdict(fmus, tmp_path,
     assert rc == 0
     text = capsys.readouterr().out
     assert "stable up to heave ratio" in text and "hydro" in text
-    rows = list(csv.DictReader((out / "study.csv").open()))
+    from hydroelastic.results import read_csv_rows
+    rows = read_csv_rows(out / "study.csv")          # headers name [unit]
+    assert "dt [s]" in (out / "study.csv").read_text().splitlines()[0]
     assert len(rows) == 2 * 2 * 1 * 2
     by = {(r["variant"], r["scheme"], float(r["scale"])): r for r in rows}
     assert by[("hydro", "gs-linear", 3.0)]["status"] == "diverged"

@@ -49,11 +49,19 @@ LEGENDS = {"stability": "green 'ok' = stable to the end; coloured 'div' = diverg
                         "early"}
 
 
+#: the CSV units of the study's columns (text columns: None, named alone)
+CSV_UNITS = {"variant": None, "scheme": None, "ratio_by": None, "status": None,
+             "failure": None, "dt": "s", "t_diverged": "s", "wall_time": "s",
+             "vbm": "N m", "vbm_reference": "N m"}
+
+
 def _write_csv(path, rows, fields):
+    """A study table with headers ``name [unit]`` (:data:`CSV_UNITS`, else ``[-]``)."""
+    from ...results import csv_header
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
+        w = csv.writer(fh)
+        w.writerow([csv_header(f, CSV_UNITS.get(f, "-")) for f in fields])
+        w.writerows([r.get(f, "") for f in fields] for r in rows)
     return path
 
 
