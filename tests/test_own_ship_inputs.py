@@ -287,6 +287,13 @@ def test_waves_outside_the_database_are_refused_before_any_solve(barge, tmp_path
     assert not list((tmp_path / "cache").rglob("*.nc"))
 
 
+def test_deflection_points_in_x_over_L_get_the_metres_hint(barge, tmp_path, capsys):
+    code, out, err = _main(["reference", "--case", str(barge), "--deflection-x", "0.25,0.5",
+                            "--out", str(tmp_path / "d")], capsys)
+    assert code == 2 and "--deflection-x '0.25,0.5': x (m, from the aft end 0 m)" in err
+    assert "x/L given for metres? allowed: x in metres, e.g. 143.3 for midship" in err
+
+
 def test_amplitude_obeys_the_breaking_limit_of_steepness(barge, tmp_path, capsys):
     # lambda = 0.3 x 286.6 m = 85.98 m: H/lambda = 1/7 at A = 6.14 m
     for argv, words in ((["rao", "--amplitude", "9"], ["amplitude = 9 m", "H/lambda = 0.209",

@@ -226,6 +226,11 @@ def deflection_x(args, case) -> tuple:
     if text is None:
         return ()
     values = floats(text, "--deflection-x")
+    if case.beam_length > 5 and all(case.x_aft < v <= case.x_aft + 1 for v in values):
+        raise ValueError(f"--deflection-x {text!r}: x (m, from the aft end {case.x_aft:g} m) "
+                         f"all within 1 m of the aft end of a {case.beam_length:g} m hull: "
+                         f"x/L given for metres? allowed: x in metres, e.g. "
+                         f"{case.x_aft + 0.5 * case.beam_length:g} for midship")
     try:
         deflection_points(case, values)
     except ValueError as err:
