@@ -402,6 +402,22 @@ def test_pool_names_a_dead_worker_and_the_kept_points(tmp_path):
         run_jobs(_kill_myself, [0, 1, 2], processes=2, journal=journal, key=str)
 
 
+def test_dask_worker_killed_by_the_system(tmp_path):
+    """A dask worker that dies under its job (KilledWorker): the same one line."""
+    pytest.importorskip("dask.distributed")
+    import dask
+    from dask.distributed import Client, LocalCluster
+    from hydroelastic.studies.journal import Journal
+    from hydroelastic.studies.pool import PoolError, run_jobs
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                          dashboard_address=None) as cluster, Client(cluster) as client:
+            with pytest.raises(PoolError, match=r"a worker process died \(KilledWorker.*"
+                                                r"of 3 are kept in .*j.jsonl"):
+                run_jobs(_kill_myself, [0, 1, 2], scheduler=client,
+                         journal=Journal(tmp_path / "j.jsonl"), key=str)
+
+
 def test_unreachable_scheduler(capsys, tmp_path):
     pytest.importorskip("dask.distributed")
     import dask
