@@ -25,7 +25,7 @@ import numpy as np
 import xarray as xr
 
 from ..hydrodynamics.database import _add_basis  # one place for the basis variables
-from .basis import InteropError
+from .basis import InteropError, check_headings
 
 LOG = logging.getLogger(__name__)
 
@@ -229,17 +229,3 @@ def check_scales(case, basis, ds, hydrostatics, source) -> None:
                   f"(lambda/L = {2 * math.pi / k / case.length:.3g})", float(np.max(X)),
                   C_b[i])
 
-
-def check_headings(case, headings, source) -> None:
-    """Every heading of the case must be in the source (a run takes the excitation at the
-    case's heading: no interpolation between headings)."""
-    have = np.atleast_1d(np.asarray(headings, dtype=float))
-    missing = [h for h in case.headings
-               if not np.any(np.abs(np.angle(np.exp(1j * (have - h)))) <= 1e-6)]
-    if missing:
-        def deg(hs):
-            return ", ".join(f"{math.degrees(h):g}" for h in hs)
-        raise InteropError(
-            f"imported database {source}: headings {deg(have)} deg do not include the case's "
-            f"{deg(missing)} deg (hydro.headings_deg of case {case.name}); allowed: a source "
-            f"solved at every heading of the case")

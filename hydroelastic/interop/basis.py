@@ -197,3 +197,18 @@ def import_basis(case, path):
         LOG.info("basis CSV %s (dofs %s) is not the modal basis of case %s: tabulated basis",
                  path.name, ", ".join(names), case.name)
     return custom, dict(info, basis_source="csv")
+
+
+def check_headings(case, headings, source) -> None:
+    """Every heading of the case must be in the source (a run takes the excitation at the
+    case's heading: no interpolation between headings)."""
+    have = np.atleast_1d(np.asarray(headings, dtype=float))
+    missing = [h for h in case.headings
+               if not np.any(np.abs(np.angle(np.exp(1j * (have - h)))) <= 1e-6)]
+    if missing:
+        def deg(hs):
+            return ", ".join(f"{math.degrees(h):g}" for h in hs)
+        raise InteropError(
+            f"imported database {source}: headings {deg(have)} deg do not include the case's "
+            f"{deg(missing)} deg (hydro.headings_deg of case {case.name}); allowed: a source "
+            f"solved at every heading of the case")

@@ -68,7 +68,7 @@ def database_for_case(case, basis_kind: str):
     from ..hydrodynamics.quality import DatabaseError
     from ..hydrodynamics.storage import basis_matches, read_database
     from ..structure import basis_from_case
-    from .assemble import check_headings
+    from .basis import check_headings
     from .basis import InteropError
     path = Path(case.database)
     where = f"database {path.name}"
