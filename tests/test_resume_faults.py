@@ -519,3 +519,14 @@ def test_sigkill_of_sea_states_then_resume(tmp_path, capsys, caplog):
     _ok([*args, "--out", tmp_path / "whole"], capsys)
     files = ["sea_states.csv"] + [f"vbm_s{k}.csv" for k in range(4)]
     assert _text(out, *files) == _text(tmp_path / "whole", *files)
+
+
+def test_long_term_of_records_too_short_for_a_weibull_fit(tmp_path, capsys, scatter):
+    """120 s records hold fewer than 10 peaks: no Weibull fit (NaN); the time-domain long
+    term says which sea state and what to give (it failed with 'The function value at x =
+    0.5 is NaN')."""
+    short = tmp_path / "short"
+    _ok([*SEA, "--scatter", scatter / "sc.csv", "--out", short], capsys)
+    _refused(["long-term", "--scatter", "standin-nns", "--partial-spectra", "--sea-states",
+              short, "--out", tmp_path / "lt"], capsys, "has no Weibull fit",
+             "the fit needs at least 10", "a longer duration_s")

@@ -268,6 +268,17 @@ def _time_domain_long_term(folder, case, q, j, levels, report, out, at_sea) -> l
     if not names:
         raise ValueError(f"--sea-states {str(folder)!r}: the sea states' occurrences sum to 0")
     mean = lambda g, c: float(np.mean([float(r[c]) for r in groups[g]]))
+    for g in names:          # a record with fewer than 10 peaks has no Weibull fit (NaN)
+        for side in ("pos", "neg"):
+            fit = (mean(g, f"td_weibull_shape_{side}"), mean(g, f"td_weibull_scale_{side}"))
+            if not all(np.isfinite(fit)) or mean(g, "td_upcrossing_rate_hz") <= 0:
+                n_peaks = groups[g][0].get("td_n_peaks", "fewer than 10")
+                raise ValueError(
+                    f"--sea-states {str(folder)!r}: sea state {g!r} has no Weibull fit of "
+                    f"its {'positive' if side == 'pos' else 'negative'} {q} peaks at x = "
+                    f"{x:g} m ({n_peaks} peaks; the fit needs at least 10); allowed: records "
+                    f"long enough for 10 peaks (a longer duration_s in the scatter file), or "
+                    f"long-term without --sea-states (the spectral long term)")
     pg = np.array([occ[g] for g in names])
     nu = np.array([mean(g, "td_upcrossing_rate_hz") for g in names])
     lts = {side: long_term.LongTerm(pg, nu, long_term.weibull_survival(
