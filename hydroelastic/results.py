@@ -167,6 +167,15 @@ def csv_header(name: str, unit: str | None) -> str:
 CSV_UNITS = {"1": "-", "": "-", "degree": "deg", "N.m": "N m", "N*m": "N m"}
 
 
+def cf_units(ds: xr.Dataset) -> xr.Dataset:
+    """Give every variable with a ``unit`` attribute (the design-load files' spelling) the
+    CF ``units`` beside it, in place (the same spelling: ``N m``, ``1``); returns ``ds``."""
+    for v in ds.variables.values():
+        if "unit" in v.attrs and "units" not in v.attrs:
+            v.attrs["units"] = v.attrs["unit"]
+    return ds
+
+
 def column_name(header: str) -> str:
     """The name of a CSV header ``name [unit]`` (a header without a unit as it is)."""
     h = header.strip().removeprefix("\ufeff")

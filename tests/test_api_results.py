@@ -228,6 +228,17 @@ def test_design_load_csv_headers_are_name_unit(design_files):
     assert design_unit("fd_m0", "N m") == "N2 m2"
 
 
+def test_design_load_netcdf_has_cf_units(design_files):
+    for name in ("vbm_s1.nc", "loads_s1.nc"):
+        with xr.open_dataset(design_files / "ss" / name) as ds:
+            for k, v in ds.variables.items():
+                if "unit" in v.attrs:
+                    assert v.attrs["units"] == v.attrs["unit"], (name, k)
+            assert "N.m" not in str([v.attrs for v in ds.variables.values()])
+    with xr.open_dataset(design_files / "ss" / "vbm_s1.nc") as ds:
+        assert ds["M"].attrs["units"] == "N m"
+
+
 def test_the_tools_own_tables_read_back(design_files):
     """short_term.csv with its units reads by names (results.read_csv_rows) and the long
     term of the sea-states folder used it (return_values_td.csv is there, above)."""

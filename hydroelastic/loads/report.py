@@ -286,8 +286,9 @@ def write_state(result: dict, rec: dict, out_dir, case, figures: bool = True) ->
     ds = xr.Dataset(data, coords={"omega": ("omega", sp.omega, {"unit": "rad/s"}),
                                   "x_section": ("x_section", np.asarray(case.x_sections),
                                                 {"unit": "m"})}, attrs=attrs)
+    from ..results import cf_units
     with atomic_path(out / f"loads_{name}.nc") as tmp:
-        ds.to_netcdf(tmp)
+        cf_units(ds).to_netcdf(tmp)
     files.append(out / f"loads_{name}.nc")
     if figures:
         files += _figures(result, rec, out, case)

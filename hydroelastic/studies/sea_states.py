@@ -458,6 +458,8 @@ def write_series(r, out_dir, key: str | None = None) -> Path:
     before, so neither run's journal row takes them (the journal row of a point is
     appended after both)."""
     import xarray as xr
+
+    from ..results import cf_units
     out = Path(out_dir)
     stem = f"vbm_{r['name']}"
     sel = r["time"] >= r["t_stats_start"]
@@ -488,7 +490,7 @@ def write_series(r, out_dir, key: str | None = None) -> Path:
                                                                                 "up +)"})
         coords["x_section"] = ("x_section", np.arange(r["M_all"].shape[1]),
                                {"description": "index of the case's output section"})
-    ds = xr.Dataset(data, coords=coords, attrs=attrs)
+    ds = cf_units(xr.Dataset(data, coords=coords, attrs=attrs))
     with atomic_path(out / f"{stem}.nc") as tmp:
         ds.to_netcdf(tmp)
     with atomic_path(out / f"{stem}.csv") as tmp, open(tmp, "w", newline="") as fh:
