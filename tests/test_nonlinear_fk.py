@@ -520,6 +520,28 @@ def test_issc_sagging_exceeds_hogging_more_at_5_than_at_2_percent_steepness(tmp_
     assert ratio[0.05] > ratio[0.02] + 0.1
 
 
+@pytest.mark.slow
+def test_issc_fe_and_modal_start_from_the_still_water_equilibrium(tmp_path):
+    """Both structures start from their own still-water equilibrium (the FE one projected on
+    its dry modes): at lambda = L, H/lambda 5.2 % their still-water VBM agree within 1 %
+    (measured 0.96 %) and their wave-induced sag and hog within 3 % (1.9 %, 0.25 %).
+    Before, the FE structure started undeflected: still_water 0 and a negative sag."""
+    from hydroelastic.case import resolve
+    from hydroelastic.studies.prepare import prepare
+    from hydroelastic.studies.runs import wave_run, with_froude_krylov
+    issc = with_froude_krylov(resolve("issc_6750teu"), "nonlinear")
+    j = issc.midship_section
+    h = {}
+    for s in ("modal", "fem"):
+        p = prepare(issc, s, tmp_path / s, coarse=True)
+        h[s] = wave_run(issc, s, 1.0, prepared=p, steepness=0.052, periods=20).harmonics[2 + j]
+    sw = h["fem"]["still_water"]
+    assert sw < 0 and h["modal"]["still_water"] == pytest.approx(sw, rel=0.01)
+    for k in ("sag", "hog"):
+        assert h["fem"][k] > 0
+        assert h["modal"][k] == pytest.approx(h["fem"][k], rel=0.03), k
+
+
 def test_sea_states_take_the_nonlinear_loads(prepared, case, tmp_path):
     """`sea-states --froude-krylov nonlinear` runs the nonlinear Hydro FMU (before, a
     nonlinear case ran its irregular seas linearly): a small sea state gives the linear

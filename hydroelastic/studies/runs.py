@@ -249,19 +249,51 @@ _STILL_WATER: dict = {}
 
 
 def still_water_start(p) -> dict:
-    """Structure parameters that start a run of the modal structure with the nonlinear
-    Froude-Krylov model from its still-water equilibrium (``q_start``: heave, trim and
-    the elastic deflection under weight and buoyancy, :func:`still_water_equilibrium`);
-    {} for a linear case, the FE structure (it starts undeflected) or a hull whose
-    weight balances its buoyancy section by section (paper_barge)."""
+    """Structure parameters that start a run with the nonlinear Froude-Krylov model from
+    its still-water equilibrium (``q_start``: heave, trim and the elastic deflection under
+    weight and buoyancy, :func:`still_water_equilibrium`, as dry-mode amplitudes); {} for
+    a linear case or a hull whose weight balances its buoyancy section by section
+    (paper_barge).  The FE structure starts from the projection of its own equilibrium on
+    its dry modes (the rest, the deflection the case's modes do not hold, rings as a small
+    free vibration)."""
     case = p.case
-    if case.froude_krylov != "nonlinear" or p.structure != "modal":
+    if case.froude_krylov != "nonlinear":
         return {}
     key = (case.key(), p.basis)
     if key not in _STILL_WATER:
         _STILL_WATER[key] = still_water_equilibrium(case, p.basis, p.database)
     w = _STILL_WATER[key]
-    return {} if w is None else {f"q_start[{i + 1}]": float(v) for i, v in enumerate(w)}
+    if w is None:
+        return {}
+    if p.structure == "fem":
+        w = _fe_dry_mode_amplitudes(case, w)
+    return {f"q_start[{i + 1}]": float(v) for i, v in enumerate(w)}
+
+
+def _fe_dry_mode_amplitudes(case, w):
+    """The FE structure's dry-mode amplitudes (heave, pitch, elastic: what its ``q_start``
+    takes) of the nodal deflection w, the section rotations from static condensation."""
+    fe, wd, rd, K = _fe_stiffness(case)
+    d = np.zeros(K.shape[0])
+    d[wd] = w
+    d[rd] = -np.linalg.solve(K[np.ix_(rd, rd)], K[np.ix_(rd, wd)] @ w)
+    return fe._dry_modes()[1] @ d
+
+
+def _condensed_stiffness(case):
+    """The FE stiffness on the nodal deflections (the rotations, which carry no load,
+    condensed out): the stiffness the stations basis's equilibrium takes."""
+    _, wd, rd, K = _fe_stiffness(case)
+    return K[np.ix_(wd, wd)] - K[np.ix_(wd, rd)] @ np.linalg.solve(K[np.ix_(rd, rd)],
+                                                                     K[np.ix_(rd, wd)])
+
+
+def _fe_stiffness(case):
+    """(FE model, its deflection dofs, its rotation dofs, its stiffness K)."""
+    from ..structure import structure_from_case
+    fe = structure_from_case(case, "fem", hydrostatics=False)
+    wd = np.asarray(fe.fe.w_dofs)
+    return fe, wd, np.setdiff1d(np.arange(fe.K_struct.shape[0]), wd), fe.K_struct
 
 
 def still_water_equilibrium(case, basis: str, database, *, tol: float = 1e-9):
@@ -272,9 +304,6 @@ def still_water_equilibrium(case, basis: str, database, *, tol: float = 1e-9):
     from fmus.hydro.froude_krylov import FroudeKrylovLoads, static_equilibrium
     from ..build import froude_krylov_data, still_water_loads
     from ..structure import basis_from_case, beam_from_case, structure_from_case
-    if basis != "modal":
-        raise ValueError(f"still_water_equilibrium: the modal basis (the structure's "
-                         f"stiffness on the interface dofs), not {basis!r}")
     beam = beam_from_case(case)
     interface = basis_from_case(case, basis, beam)
     weight, buoyancy = still_water_loads(case, basis, beam=beam, interface=interface)
@@ -287,10 +316,17 @@ def still_water_equilibrium(case, basis: str, database, *, tol: float = 1e-9):
                               g=cfg["g"], x_ref=cfg["x_ref"],
                               depth=math.inf if cfg["depth"] is None else cfg["depth"],
                               still_water_load=d["fk_weight"] + d["fk_buoyancy"])
-    K = structure_from_case(case, "modal", basis, hydrostatics=False).K_struct
+    if basis == "modal":
+        K = structure_from_case(case, "modal", basis, hydrostatics=False).K_struct
+    else:           # the stations basis: the FE model's nodal deflections
+        K = _condensed_stiffness(case)
     w, res = static_equilibrium(loads, K)
-    LOG.info("%s: still-water equilibrium heave %.4g m, pitch %.4g rad (residual %.3g N)",
-             case.name, w[0], w[1], res)
+    if basis == "modal":
+        LOG.info("%s: still-water equilibrium heave %.4g m, pitch %.4g rad (residual %.3g N)",
+                 case.name, w[0], w[1], res)
+    else:
+        LOG.info("%s: still-water equilibrium, nodal deflections %.4g to %.4g m (residual "
+                 "%.3g N)", case.name, float(np.min(w)), float(np.max(w)), res)
     return w
 
 
@@ -335,8 +371,11 @@ def steady_amplitudes(ds, case, basis: str, omega: float, x_deflection=None):
     (q[1]) and pitch (q[2]) of a run, and whether the section loads and the heave passed
     the settle test.
 
-    Returns ``(amplitudes, phases, settled)``, dicts of arrays keyed M, V, w, heave, pitch.
+    Returns ``(amplitudes, phases, settled)``, dicts of arrays keyed M, V, w (the total
+    deflection), w_el (the elastic, girder deflection: w minus the rigid line,
+    :func:`hydroelastic.loads.deflection.girder_deflection`), heave, pitch.
     """
+    from ..loads.deflection import girder_deflection
     from ..results import recorded_deflection
     t = ds["time"].values
     n = len(case.x_sections)
@@ -345,8 +384,12 @@ def steady_amplitudes(ds, case, basis: str, omega: float, x_deflection=None):
         Y = np.stack([ds[f"structure.{key}[{j + 1}]"].values for j in range(n)], axis=1)
         amps[key], phases[key], settled = _fits(t, Y, omega)
         ok &= settled
-    amps["w"], phases["w"], _ = _fits(t, recorded_deflection(ds, case, basis, x_deflection),
-                                      omega)
+    W = recorded_deflection(ds, case, basis, x_deflection)
+    amps["w"], phases["w"], _ = _fits(t, W, omega)
+    if "structure.q[2]" in ds:
+        el = girder_deflection(W, ds["structure.q[1]"].values, ds["structure.q[2]"].values,
+                               case, "elastic", x_deflection)
+        amps["w_el"], phases["w_el"], _ = _fits(t, el, omega)
     for key, q in (("heave", 1), ("pitch", 2)):
         a, p, settled = _fit(t, ds[f"structure.q[{q}]"].values, omega)
         amps[key], phases[key] = np.array([a]), np.array([p])
@@ -357,13 +400,16 @@ def steady_amplitudes(ds, case, basis: str, omega: float, x_deflection=None):
 
 def reference_amplitudes(fd, case, basis: str, k: int = 0, x_deflection=None):
     """Amplitudes and phases of the frequency-domain response at its k-th frequency, with
-    the same keys as :func:`steady_amplitudes` (the deflection at ``x_deflection``, m,
-    default the output sections) and ``w_line``: the deflection on
+    the same keys as :func:`steady_amplitudes` (the total and the elastic deflection at
+    ``x_deflection``, m, default the output sections) and ``w_line``: the deflection on
     :func:`hydroelastic.results.deflection_line_x` (the line along the hull)."""
+    from ..loads.deflection import girder_deflection
     from ..results import deflection, deflection_line_x, phase_deg
     W = fd["w"].values[k]
-    X = dict(M=fd["bending_moment"].values[k], V=fd["shear_force"].values[k],
-             w=deflection(W, case, basis, x_deflection),
+    w = deflection(W, case, basis, x_deflection)
+    X = dict(M=fd["bending_moment"].values[k], V=fd["shear_force"].values[k], w=w,
+             w_el=girder_deflection(w, fd["heave"].values[k], fd["pitch"].values[k], case,
+                                    "elastic", x_deflection),
              w_line=deflection(W, case, basis, deflection_line_x(case)),
              heave=np.atleast_1d(fd["heave"].values[k]),
              pitch=np.atleast_1d(fd["pitch"].values[k]))
