@@ -311,8 +311,9 @@ def run_dataset(case, ds, prepared, system=None, run=None, status="completed",
 
 
 def _add_amplitudes(out, run) -> None:
-    units = {"M": "N m", "V": "N", "w": "m"}
-    names = {"M": "bending_moment", "V": "shear_force", "w": "deflection"}
+    units = {"M": "N m", "V": "N", "w": "m", "w_el": "m"}
+    names = {"M": "bending_moment", "V": "shear_force", "w": "deflection",
+             "w_el": "elastic_deflection"}
     for key, name in names.items():
         if key not in run.amplitudes:
             continue
@@ -372,10 +373,12 @@ def amplitude_rows(case, run) -> list[dict]:
                "x/L [-]": fmt_x(round(x / case.length, 9))}
         for key, name, unit, scale in (("M", "bending_moment", "N m", sc["M"]),
                                        ("V", "shear_force", "N", sc["V"]),
-                                       ("w", "deflection", "m", case.wave_amplitude)):
+                                       ("w", "deflection", "m", case.wave_amplitude),
+                                       ("w_el", "elastic_deflection", "m",
+                                        case.wave_amplitude)):
             if key not in run.amplitudes:
                 continue
-            i = k if key == "w" else j
+            i = k if key.startswith("w") else j
             row[f"{name} [{unit}]"] = _at(run.amplitudes, key, i)
             row[f"{name} FD [{unit}]"] = _at(run.reference, key, i)
             row[f"{name} phase [deg]"] = _at(run.phases, key, i)
@@ -389,7 +392,7 @@ def _at(values: dict, key: str, i) -> float:
     return math.nan if i is None else float(values[key][i])
 
 
-_SCALE_NAME = {"M": "(rho g A L^2 B)", "V": "(rho g A L B)", "w": "A"}
+_SCALE_NAME = {"M": "(rho g A L^2 B)", "V": "(rho g A L B)", "w": "A", "w_el": "A"}
 
 
 #: the nondimensional RAO quantities: row key -> (variable, normalisation, long name)

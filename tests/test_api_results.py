@@ -42,6 +42,9 @@ def test_run_dataset_is_its_netcdf(run_and_file):
     np.testing.assert_allclose(ds["elastic_deflection"].values,
                                ds["deflection"].values - rigid, atol=1e-12)
     assert ds["deflection"].attrs["long_name"].startswith("total")
+    # its steady amplitude beside the FD's (paper_barge lambda/L = 1, T/50: within 1 %)
+    np.testing.assert_allclose(ds["elastic_deflection_amplitude"].values,
+                               ds["elastic_deflection_amplitude_fd"].values, rtol=1e-2)
 
 
 def test_reference_is_sorted_and_has_the_files_phases(run_and_file):
@@ -412,6 +415,9 @@ def test_run_and_reference_commands_write_unit_headers(tmp_path, capsys):
     assert {"amplitudes.csv", "harmonics.csv", "reference.csv"} <= {f.name for f in files}
     for f in files:
         assert not bad_headers(f), (f.name, bad_headers(f))
+    amp = headers(tmp_path / "run" / "amplitudes.csv")
+    assert "deflection [m]" in amp and "elastic_deflection [m]" in amp
+    assert "elastic_deflection phase FD [deg]" in amp
     h = headers(tmp_path / "run" / "harmonics.csv")
     assert h[:4] == ["structure", "signal", "unit", "lambda_over_L [-]"] and "h1 [unit]" in h
     from hydroelastic.results import read_csv_rows
