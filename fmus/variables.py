@@ -269,6 +269,12 @@ STRUCTURE = (
         description="A_inf on the structure side (stable coupling)"),
     Var("hydrostatics_on_structure", PAR, BOOL, start=True,
         description="hydrostatic restoring rho g b(x) on the structure side"),
+    Var("start_in_balance", PAR, BOOL, start=False,
+        description="with q_start: the load at the start time is the one that holds q_start "
+                    "in static balance ((K + C_h) q_start, e.g. a still-water equilibrium), "
+                    "not the input F exchanged during initialisation (whose source may "
+                    "compute its outputs only when initialisation ends): no start "
+                    "transient; false: q_start is a free-vibration start"),
     Var("weight_in_force", PAR, BOOL, start=False,
         description="the input F holds the structure's weight -g int m phi_i dx (the Hydro "
                     "FMU's nonlinear hydrostatics, froude_krylov = 1): the section loads "

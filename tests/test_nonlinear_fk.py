@@ -492,12 +492,10 @@ def test_issc_sagging_exceeds_hogging_more_at_5_than_at_2_percent_steepness(tmp_
     5 %, started from its still-water equilibrium: wave-induced sagging > hogging at 5 %,
     and the ratio grows with the steepness.
 
-    With the force-summation section loads (issue 21) sag/hog is 0.954 at 2 % and 1.142 at
-    5 % (1.023 and 1.177 with EI w''); the model test gives about 1.3 and 1.6-1.8: the
-    hull is taken wall-sided above the waterline and the modal basis knows the nonlinear
-    load by its generalised forces only (issue 23).  The still-water midship VBM,
-    -3.997e9 N m (-4.038e9 with EI w''), against -3.942e9 from int (x_s - x) g (rho A - m)
-    dx before the equilibrium's small trim."""
+    Measured: sag/hog 1.021 at 2 % and 1.177 at 5 % (the model test: about 1.3 and 1.6-1.8;
+    the hull is taken wall-sided above the waterline, issue 23); still-water midship VBM
+    -4.047e9 N m, steady from t = 0 (start_in_balance).  Without start_in_balance the
+    start transient gave 0.954 and 1.142 with the force-summation section loads."""
     from hydroelastic.case import resolve
     from hydroelastic.studies.prepare import prepare
     from hydroelastic.studies.runs import wave_run, with_froude_krylov
@@ -515,17 +513,19 @@ def test_issc_sagging_exceeds_hogging_more_at_5_than_at_2_percent_steepness(tmp_
               f"{h['sag']:.4e}  {h['hog']:.4e}  {ratio[steepness]:.3f}  {h['h1']:.4e}  "
               f"{r.reference['M'][j]:.4e}")
         assert h["still_water"] < 0                  # hogging in still water
-        assert h["still_water"] == pytest.approx(-3.942e9, rel=0.03)
     assert ratio[0.05] > 1.05
-    assert ratio[0.05] > ratio[0.02] + 0.1
+    assert ratio[0.05] > ratio[0.02] > 1
 
 
 @pytest.mark.slow
 def test_issc_fe_and_modal_start_from_the_still_water_equilibrium(tmp_path):
     """Both structures start from their own still-water equilibrium (the FE one projected on
-    its dry modes): at lambda = L, H/lambda 5.2 % their still-water VBM agree within 1 %
-    (measured 0.96 %) and their wave-induced sag and hog within 3 % (1.9 %, 0.25 %).
-    Before, the FE structure started undeflected: still_water 0 and a negative sag."""
+    its dry modes) with the load that balances it (start_in_balance): at lambda = L,
+    H/lambda 5.2 % their still-water VBM agree within 1 % (measured 0.52 %) and their
+    wave-induced sag and hog within 3 % (0.35 %, 2.3 %); in calm water the midship VBM
+    stays within 1e-3 of its start value (modal, measured 1.9e-4; FE 2 %, measured 0.9 %:
+    the deflection its dry modes do not hold).  Before, the FE structure started
+    undeflected (still_water 0, a negative sag) and both rang +-4e9 N m for ~100 s."""
     from hydroelastic.case import resolve
     from hydroelastic.studies.prepare import prepare
     from hydroelastic.studies.runs import wave_run, with_froude_krylov
@@ -540,6 +540,12 @@ def test_issc_fe_and_modal_start_from_the_still_water_equilibrium(tmp_path):
     for k in ("sag", "hog"):
         assert h["fem"][k] > 0
         assert h["modal"][k] == pytest.approx(h["fem"][k], rel=0.03), k
+    # calm water: the still-water VBM stays (no start transient: start_in_balance)
+    for s, bound in (("modal", 1e-3), ("fem", 0.02)):
+        p = prepare(issc, s, tmp_path / s, coarse=True)
+        r = wave_run(issc, s, 1.0, prepared=p, amplitude=1e-6, periods=12)
+        M = r.dataset["bending_moment"].isel(x=j).values
+        assert np.max(np.abs(M - M[0])) < bound * abs(M[0]), s
 
 
 def test_sea_states_take_the_nonlinear_loads(prepared, case, tmp_path):

@@ -157,6 +157,13 @@ class StructureModel:
         M, V = self.section_loads(q, qd, qdd, F_tot)
         return dict(q=q, v=v, w=w, a=a, M=M, V=V)
 
+    def balance_force(self) -> np.ndarray:
+        """The interface load that holds the present displacement q in static balance,
+        T' F = (K + C_h) q (least squares where the interface dofs cannot load every
+        internal coordinate: the FE model's rotations)."""
+        q = self.state_vectors()[0]
+        return np.linalg.lstsq(self.T.T, self.K_total @ q, rcond=None)[0]
+
     def static_response(self, F):
         """Static deflection under interface forces (needs hydrostatics on the structure);
         with :meth:`set_weight_in_force` F holds the weight, placed where the mass is."""

@@ -71,6 +71,10 @@ class _StructureSlave(HydroelasticSlave):
         self.F_previous = self.F.copy()
         if np.any(self.q_start != 0):
             self.core.set_initial_modal(self.q_start)
+            if self.start_in_balance:        # the t0 load: the one q_start is balanced by
+                F0 = self.core.balance_force()
+                self.core.set_force(F0)
+                self.F_previous = F0
         # the output variables are the core's own output arrays (views of its y): a step
         # computes them in place, nothing is copied
         self.core.update_outputs()

@@ -255,7 +255,9 @@ def still_water_start(p) -> dict:
     a linear case or a hull whose weight balances its buoyancy section by section
     (paper_barge).  The FE structure starts from the projection of its own equilibrium on
     its dry modes (the rest, the deflection the case's modes do not hold, rings as a small
-    free vibration)."""
+    free vibration).  ``start_in_balance``: the structure's load at t0 is the one that
+    balances q_start, not the Hydro FMU's F of the initial exchange (computed before the
+    Hydro FMU has its inputs: the start transient)."""
     case = p.case
     if case.froude_krylov != "nonlinear":
         return {}
@@ -267,7 +269,8 @@ def still_water_start(p) -> dict:
         return {}
     if p.structure == "fem":
         w = _fe_dry_mode_amplitudes(case, w)
-    return {f"q_start[{i + 1}]": float(v) for i, v in enumerate(w)}
+    return dict({f"q_start[{i + 1}]": float(v) for i, v in enumerate(w)},
+                start_in_balance=True)
 
 
 def _fe_dry_mode_amplitudes(case, w):
