@@ -317,7 +317,7 @@ SS_HEAD = "Hs,Tp,heading_deg,duration_s,name,n_seeds,occurrences\n"
     (SS_HEAD + "3,10,180,200,a,2.5,1\n", "row 2: n_seeds = '2.5'; allowed an integer 1-50"),
     (SS_HEAD + "3,10,180,200,a,51,1\n", "n_seeds = '51'"),
     (SS_HEAD + "3,10,180,200,a,1,-4\n", "row 2: occurrences = -4.0 must be a finite number >= 0"),
-    (SS_HEAD + "3,10,180,200,a,2,1\n3,10,180,200,a_s1,1,1\n", "name(s) a_s1 used twice"),
+    (SS_HEAD + "3,10,180,200,a,2,1\n3,10,180,200,a_s1,1,1\n", "the name collides with row 2"),
     ("Hs,Tz,heading_deg,duration_s\n3,-7,180,200\n", "row 2: Tz = -7.0 must be a finite"),
 ])
 def test_bad_sea_state_rows(tmp_path, body, needle):
