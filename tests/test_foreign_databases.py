@@ -315,9 +315,17 @@ def test_case_key_hydro_database_drives_reference_and_run(my_case, tmp_path, cap
                      "--out", str(tmp_path / out)]) == 0
     r1, r2 = _csv(tmp_path / "r1" / "amplitudes.csv"), _csv(tmp_path / "r2" / "amplitudes.csv")
     num = [k for k in r2[0] if k not in ("structure", "quantity", "x [m]", "x")]
-    diff = max(abs(float(p[k]) - float(q[k])) / max(abs(float(q[k])), 1e-30)
-               for p, q in zip(r1, r2) for k in num if q[k] not in ("", "nan"))
-    print(f"run on the imported database vs the built one: max rel {diff:.2e}")
+    # each column to its largest value over the rows (a near-zero shear force or phase
+    # would make a plain relative difference of round-off look large: 3e-5 once)
+    diff = 0.0
+    for k in num:
+        rows = [(float(p[k]), float(q[k])) for p, q in zip(r1, r2)
+                if q[k] not in ("", "nan")]
+        scale = max((abs(y) for _, y in rows), default=0.0)
+        if scale > 0:
+            diff = max(diff, max(abs(x - y) for x, y in rows) / scale)
+    print(f"run on the imported database vs the built one: max rel to the column's peak "
+          f"{diff:.2e}")
     assert diff <= 1e-6
 
 

@@ -386,8 +386,14 @@ def test_two_concurrent_runs_into_one_folder(tmp_path):
            "--processes", "1"]
     first = _start([*six, "--out", out], tmp_path)
     _wait_for(lambda: (out / LOCK_NAME).exists() or first.poll() is not None, 60, "the lock")
-    second = subprocess.run([sys.executable, "-m", "hydroelastic", *RAO, "--out", str(out)],
-                            cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert first.poll() is None, "the first run ended before the second could start"
+    os.kill(first.pid, signal.SIGSTOP)     # held mid-run: the second surely meets it
+    try:
+        second = subprocess.run([sys.executable, "-m", "hydroelastic", *RAO, "--out",
+                                 str(out)], cwd=tmp_path, capture_output=True, text=True,
+                                timeout=120)
+    finally:
+        os.kill(first.pid, signal.SIGCONT)
     _, err1 = first.communicate(timeout=300)
     assert first.returncode == 0, err1[-2000:]
     assert second.returncode == 2, second.stderr[-2000:]
