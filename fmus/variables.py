@@ -269,9 +269,13 @@ STRUCTURE = (
         description="A_inf on the structure side (stable coupling)"),
     Var("hydrostatics_on_structure", PAR, BOOL, start=True,
         description="hydrostatic restoring rho g b(x) on the structure side"),
+    Var("w_start", PAR, unit="dof", size="n", only="fem",
+        description="initial deflection of station {i}, the section rotations following by "
+                    "static condensation (a nonlinear run's still-water equilibrium); used "
+                    "instead of q_start when any is nonzero"),
     Var("start_in_balance", PAR, BOOL, start=False,
-        description="with q_start: the load at the start time is the one that holds q_start "
-                    "in static balance ((K + C_h) q_start, e.g. a still-water equilibrium), "
+        description="with q_start (or w_start): the load at the start time is the one that "
+                    "holds the start deflection in static balance ((K + C_h) q_start, e.g. a still-water equilibrium), "
                     "not the input F exchanged during initialisation (whose source may "
                     "compute its outputs only when initialisation ends): no start "
                     "transient; false: q_start is a free-vibration start"),

@@ -519,13 +519,13 @@ def test_issc_sagging_exceeds_hogging_more_at_5_than_at_2_percent_steepness(tmp_
 
 @pytest.mark.slow
 def test_issc_fe_and_modal_start_from_the_still_water_equilibrium(tmp_path):
-    """Both structures start from their own still-water equilibrium (the FE one projected on
-    its dry modes) with the load that balances it (start_in_balance): at lambda = L,
-    H/lambda 5.2 % their still-water VBM agree within 1 % (measured 0.52 %) and their
-    wave-induced sag and hog within 3 % (0.35 %, 2.3 %); in calm water the midship VBM
-    stays within 1e-3 of its start value (modal, measured 1.9e-4; FE 2 %, measured 0.9 %:
-    the deflection its dry modes do not hold).  Before, the FE structure started
-    undeflected (still_water 0, a negative sag) and both rang +-4e9 N m for ~100 s."""
+    """Both structures start from their own still-water equilibrium (the FE one on its nodes,
+    w_start, the rotations condensed) with the load that balances it (start_in_balance):
+    at lambda = L, H/lambda 5.2 % their still-water VBM agree within 1 % (measured 0.10 %)
+    and their wave-induced sag and hog within 3 % (0.49 %, 0.59 %); in calm water the
+    midship VBM stays within 1e-3 of its start value (measured 1.9e-4 modal, < 1e-5 FE).
+    Before, the FE structure started undeflected (still_water 0, a negative sag) and both
+    rang by +-4e9 N m for ~100 s."""
     from hydroelastic.case import resolve
     from hydroelastic.studies.prepare import prepare
     from hydroelastic.studies.runs import wave_run, with_froude_krylov
@@ -541,7 +541,7 @@ def test_issc_fe_and_modal_start_from_the_still_water_equilibrium(tmp_path):
         assert h["fem"][k] > 0
         assert h["modal"][k] == pytest.approx(h["fem"][k], rel=0.03), k
     # calm water: the still-water VBM stays (no start transient: start_in_balance)
-    for s, bound in (("modal", 1e-3), ("fem", 0.02)):
+    for s, bound in (("modal", 1e-3), ("fem", 1e-3)):
         p = prepare(issc, s, tmp_path / s, coarse=True)
         r = wave_run(issc, s, 1.0, prepared=p, amplitude=1e-6, periods=12)
         M = r.dataset["bending_moment"].isel(x=j).values

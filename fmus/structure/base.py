@@ -160,7 +160,8 @@ class StructureModel:
     def balance_force(self) -> np.ndarray:
         """The interface load that holds the present displacement q in static balance,
         T' F = (K + C_h) q (least squares where the interface dofs cannot load every
-        internal coordinate: the FE model's rotations)."""
+        internal coordinate; the FE model first condenses its rotations, which no
+        interface load acts on, :meth:`~.fe_model.FEStructure.balance_force`)."""
         q = self.state_vectors()[0]
         return np.linalg.lstsq(self.T.T, self.K_total @ q, rcond=None)[0]
 

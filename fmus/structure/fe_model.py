@@ -267,6 +267,23 @@ class FEStructure(StructureModel):
         v0 = None if qd0 is None else Phi @ np.asarray(qd0, float)
         self.set_initial(Phi @ np.asarray(q0, float), v0)
 
+    def set_initial_deflection(self, w):
+        """Start at rest from the nodal deflections w, the section rotations those the
+        deflections take under nodal forces alone (static condensation: (K d)_rot = 0)."""
+        K = self.K_total
+        wd = np.asarray(self.fe.w_dofs)
+        rd = np.setdiff1d(np.arange(K.shape[0]), wd)
+        d = np.zeros(K.shape[0])
+        d[wd] = np.asarray(w, dtype=float)
+        d[rd] = -np.linalg.solve(K[np.ix_(rd, rd)], K[np.ix_(rd, wd)] @ d[wd])
+        self.set_initial(d)
+
+    def balance_force(self) -> np.ndarray:
+        """The nodal load that holds the present deflections in static balance: the
+        rotations condensed first (:meth:`set_initial_deflection`), then F = (K d)_w."""
+        self.set_initial_deflection(self.T @ self.newmark.d)
+        return self.K_total[np.asarray(self.fe.w_dofs)] @ self.newmark.d
+
     def get_state(self):
         return (self.newmark.get_state(), self._F.copy())
 

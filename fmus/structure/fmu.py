@@ -69,9 +69,9 @@ class _StructureSlave(HydroelasticSlave):
             raise ModelError(str(err)) from err
         self.core.set_force(self.F)
         self.F_previous = self.F.copy()
-        if np.any(self.q_start != 0):
-            self.core.set_initial_modal(self.q_start)
-            if self.start_in_balance:        # the t0 load: the one q_start is balanced by
+        start = self._start_deflection()
+        if start:
+            if self.start_in_balance:        # the t0 load: the one the start is balanced by
                 F0 = self.core.balance_force()
                 self.core.set_force(F0)
                 self.F_previous = F0
@@ -105,6 +105,13 @@ class _StructureSlave(HydroelasticSlave):
                 raise ModelError(f"deflection |w| = {worst:.6g} m exceeds deflection_limit = "
                                  f"{self.deflection_limit} m at t = "
                                  f"{current_time + step_size:.6g} s")
+
+    def _start_deflection(self) -> bool:
+        """Put the core in its start deflection (q_start); True if there is one."""
+        if np.any(self.q_start != 0):
+            self.core.set_initial_modal(self.q_start)
+            return True
+        return False
 
     def _check(self):
         check_outputs(self, OUTPUTS)
@@ -145,6 +152,13 @@ class StructureFEMSlave(_StructureSlave):
     def _options(self):
         return dict(newmark_alpha=float(self.newmark_alpha),
                     newmark_delta=float(self.newmark_delta))
+
+    def _start_deflection(self) -> bool:
+        """w_start (nodal deflections) if any is nonzero, else q_start."""
+        if np.any(self.w_start != 0):
+            self.core.set_initial_deflection(self.w_start)
+            return True
+        return super()._start_deflection()
 
 
 def _placeholder_config(kind):

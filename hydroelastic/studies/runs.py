@@ -253,9 +253,8 @@ def still_water_start(p) -> dict:
     its still-water equilibrium (``q_start``: heave, trim and the elastic deflection under
     weight and buoyancy, :func:`still_water_equilibrium`, as dry-mode amplitudes); {} for
     a linear case or a hull whose weight balances its buoyancy section by section
-    (paper_barge).  The FE structure starts from the projection of its own equilibrium on
-    its dry modes (the rest, the deflection the case's modes do not hold, rings as a small
-    free vibration).  ``start_in_balance``: the structure's load at t0 is the one that
+    (paper_barge).  The FE structure starts from its own equilibrium on its nodes
+    (``w_start``, the rotations by static condensation).  ``start_in_balance``: the structure's load at t0 is the one that
     balances q_start, not the Hydro FMU's F of the initial exchange (computed before the
     Hydro FMU has its inputs: the start transient)."""
     case = p.case
@@ -267,36 +266,25 @@ def still_water_start(p) -> dict:
     w = _STILL_WATER[key]
     if w is None:
         return {}
-    if p.structure == "fem":
-        w = _fe_dry_mode_amplitudes(case, w)
-    return dict({f"q_start[{i + 1}]": float(v) for i, v in enumerate(w)},
+    name = "w_start" if p.structure == "fem" else "q_start"
+    return dict({f"{name}[{i + 1}]": float(v) for i, v in enumerate(w)},
                 start_in_balance=True)
-
-
-def _fe_dry_mode_amplitudes(case, w):
-    """The FE structure's dry-mode amplitudes (heave, pitch, elastic: what its ``q_start``
-    takes) of the nodal deflection w, the section rotations from static condensation."""
-    fe, wd, rd, K = _fe_stiffness(case)
-    d = np.zeros(K.shape[0])
-    d[wd] = w
-    d[rd] = -np.linalg.solve(K[np.ix_(rd, rd)], K[np.ix_(rd, wd)] @ w)
-    return fe._dry_modes()[1] @ d
 
 
 def _condensed_stiffness(case):
     """The FE stiffness on the nodal deflections (the rotations, which carry no load,
     condensed out): the stiffness the stations basis's equilibrium takes."""
-    _, wd, rd, K = _fe_stiffness(case)
+    wd, rd, K = _fe_stiffness(case)
     return K[np.ix_(wd, wd)] - K[np.ix_(wd, rd)] @ np.linalg.solve(K[np.ix_(rd, rd)],
                                                                      K[np.ix_(rd, wd)])
 
 
 def _fe_stiffness(case):
-    """(FE model, its deflection dofs, its rotation dofs, its stiffness K)."""
+    """(its deflection dofs, its rotation dofs, its stiffness K) of the case's FE model."""
     from ..structure import structure_from_case
     fe = structure_from_case(case, "fem", hydrostatics=False)
     wd = np.asarray(fe.fe.w_dofs)
-    return fe, wd, np.setdiff1d(np.arange(fe.K_struct.shape[0]), wd), fe.K_struct
+    return wd, np.setdiff1d(np.arange(fe.K_struct.shape[0]), wd), fe.K_struct
 
 
 def still_water_equilibrium(case, basis: str, database, *, tol: float = 1e-9):
