@@ -154,3 +154,24 @@ def test_a_database_too_narrow_for_any_sea_state_says_so(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code != 0 and "Traceback" not in err
     assert "no Tp fits" in err and "widen hydro.omega_min / omega_max" in err, err[-600:]
+
+
+def test_no_figures_writes_no_png_and_names_none(case_file, tmp_path, capsys):
+    """--no-figures on run, rao, long-term and fatigue (as on sea-states): the result files,
+    no PNG, and no figure name in what the command prints."""
+    c = ["--case", str(case_file)]
+    diagram = tmp_path / "d.csv"
+    diagram.write_text("Hs,Tp,occurrences\n2.0,10.0,30\n4.0,12.0,10\n")
+    for name, argv, files in (
+            ("run", ["run", *c, "--structure", "modal", "--lambda-over-L", "1.0"],
+             ("amplitudes.csv", "harmonics.csv")),
+            ("rao", ["rao", *c, "--structure", "modal", "--lambda-over-L", "1.0,1.5",
+                     "--processes", "1"], ("rao.csv", "rao.nc")),
+            ("lt", ["long-term", *c, "--scatter", str(diagram), "--probability", "1e-4"],
+             ("return_values.csv",)),
+            ("fat", ["fatigue", *c, "--scatter", str(diagram), "--section-modulus", "8"],
+             ("fatigue_life.csv",))):
+        out = tmp_path / name
+        text = _cli([*argv, "--no-figures", "--out", str(out)], capsys)
+        assert all((out / f).is_file() for f in files), name
+        assert not list(out.glob("*.png")) and ".png" not in text, (name, text[-400:])

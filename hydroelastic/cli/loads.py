@@ -180,12 +180,13 @@ def cmd_long_term(args) -> int:
     anchors = [] if anchor is None else [("UR S11 hog", anchor["hog"]),
                                          ("UR S11 sag", anchor["sag"])]
     xl = case.x_sections[j] / case.length
-    figures.long_term_figure(x_grid, Q, marks, f"{case.name} {args.structure}: long-term "
-                             f"{q} at x/L = {xl:.2f}, {Path(str(args.scatter)).name}",
-                             out / "long_term.png", unit=unit, anchors=anchors)
-    figures.damage_heatmap([c["Hs"] for c in cells], [c["Tp"] for c in cells], share,
-                           f"share of Q_LT at the {values[0][0]} value", out /
-                           "long_term_contributions.png", label="share")
+    if not args.no_figures:
+        figures.long_term_figure(x_grid, Q, marks, f"{case.name} {args.structure}: long-term "
+                                 f"{q} at x/L = {xl:.2f}, {Path(str(args.scatter)).name}",
+                                 out / "long_term.png", unit=unit, anchors=anchors)
+        figures.damage_heatmap([c["Hs"] for c in cells], [c["Tp"] for c in cells], share,
+                               f"share of Q_LT at the {values[0][0]} value", out /
+                               "long_term_contributions.png", label="share")
     _print_long_term(args, case, cells, values, anchor, unit, lt, frac, p, q, xl, t0)
     if args.sea_states:
         td = _time_domain_long_term(Path(args.sea_states), case, q, j, levels, report, out,
@@ -336,8 +337,8 @@ def _print_long_term(args, case, cells, values, anchor, unit, lt, frac, p, q, xl
               f"Cb {anchor['Cb']:.3f}, C {anchor['C']:.3f}): hog {anchor['hog']:.4e}, sag "
               f"{anchor['sag']:.4e} N m - an order-of-magnitude anchor (North Atlantic, "
               f"~1e-8), not a check")
-    print(f"wrote {args.out}/long_term.csv, return_values.csv, long_term_cells.csv, "
-          f"long_term.png, long_term_contributions.png")
+    print(f"wrote {args.out}/long_term.csv, return_values.csv, long_term_cells.csv"
+          + ("" if args.no_figures else ", long_term.png, long_term_contributions.png"))
 
 
 def cmd_fatigue(args) -> int:
@@ -370,10 +371,11 @@ def cmd_fatigue(args) -> int:
     jm = case.midship_section
     mid = [r for r in rows if r["section"] == jm]
     tot = sum(r["damage_dirlik_life"] for r in mid)
-    figures.damage_heatmap([r["Hs"] for r in mid], [r["Tp"] for r in mid],
-                           [r["damage_dirlik_life"] / tot if tot > 0 else 0 for r in mid],
-                           f"{case.name}: midship fatigue damage share by cell (Dirlik, "
-                           f"{curve.name})", out / "damage_heatmap.png")
+    if not args.no_figures:
+        figures.damage_heatmap([r["Hs"] for r in mid], [r["Tp"] for r in mid],
+                               [r["damage_dirlik_life"] / tot if tot > 0 else 0 for r in mid],
+                               f"{case.name}: midship fatigue damage share by cell (Dirlik, "
+                               f"{curve.name})", out / "damage_heatmap.png")
     print(f"spectral fatigue over {len(cells)} cells ({case.name}, {args.structure}, "
           f"{curve.describe()}, SCF {scf:g}), {years:g} years at sea fraction "
           f"{args.at_sea_fraction:g}, in {time.perf_counter() - t0:.1f} s")
@@ -383,7 +385,8 @@ def cmd_fatigue(args) -> int:
         print(f"{t['x_over_L']:6.3f} {t['section_modulus_m3']:8.3g} {t['damage_narrow_band']:14.4e} "
               f"{t['damage_range_counting']:14.4e} {t['damage_dirlik']:10.4e} "
               f"{t['life_dirlik_years']:16.4g}")
-    print(f"wrote {args.out}/fatigue_cells.csv, fatigue_life.csv, damage_heatmap.png")
+    print(f"wrote {args.out}/fatigue_cells.csv, fatigue_life.csv"
+          + ("" if args.no_figures else ", damage_heatmap.png"))
     return 0
 
 
@@ -455,6 +458,7 @@ def register(sub) -> None:
                    help="also the time-domain long term (Weibull fits, sag and hog apart) of "
                         "a finished sea-states --out folder, weighted by its occurrences")
     add_partial_spectra(s)
+    s.add_argument("--no-figures", action="store_true", help="the CSV files only, no PNG")
     s.add_argument("--out", default="results/long_term")
     s.add_argument("--resume", action="store_true",
                    help="keep the cells already in OUT/long_term.jsonl")
@@ -471,6 +475,7 @@ def register(sub) -> None:
     s.add_argument("--at-sea-fraction", type=positive_float, default=1.0,
                    help="fraction of the design life at sea")
     add_partial_spectra(s)
+    s.add_argument("--no-figures", action="store_true", help="the CSV files only, no PNG")
     s.add_argument("--out", default="results/fatigue")
     s.add_argument("--resume", action="store_true",
                    help="keep the cells already in OUT/fatigue.jsonl")

@@ -18,15 +18,18 @@ from .common import (Bar, add_case, add_coarse, add_deflection_x, add_radiation,
 EXTRAPOLATIONS = ["hold", "linear", "quadratic"]
 
 
-def _run_figures(case, runs, out, tag, amplitudes: bool = True, physical: bool = False):
+def _run_figures(case, runs, out, tag, amplitudes: bool = True, physical: bool = False,
+                 figures: bool = True):
     """The figures of a run: the time signals under the wave elevation (figs. 6 and 9,
     the last four periods or the whole record), and with ``amplitudes`` the distributions
     along the hull (figs. 7 and 10, the frequency domain on 121 points) and the
     deflection along the hull; ``physical``: axes in N m, N, m instead of the
-    nondimensional ones."""
+    nondimensional ones; none without ``figures`` (``--no-figures``)."""
     from .. import plots
     sc = case.scales()
     j, jq = case.midship_section, case.section_index(case.length / 4)
+    if not figures:
+        return [], j, jq
     um, uv = ("N m", "N") if physical else (None, None)
     vbm_time = plots.time_signal_figure(
         runs, f"structure.M[{j + 1}]", sc["M"], r"VBM / $\rho g A L^2 B$",
@@ -121,7 +124,8 @@ def cmd_run(args) -> int:
     write_csv(out / "harmonics.csv", [h for r in runs for h in r.harmonics],
               units=harmonic_units)
     files, j, jq = _run_figures(case, runs, out, f"lambda/L = {args.lambda_over_L:g}",
-                                physical=getattr(args, "physical_units", False))
+                                physical=getattr(args, "physical_units", False),
+                                figures=not getattr(args, "no_figures", False))
     _print_run_line(case, runs, args)
     print(f"{'structure':>9} {'M mid (N m)':>13} {'FD':>13} {'err':>9} {'V L/4 (N)':>12} "
           f"{'FD':>12} {'err':>9}")
@@ -135,8 +139,8 @@ def cmd_run(args) -> int:
         print(f"{r.structure:>9} midship deflection |w|/A {a / r.wave_amplitude:.5f}, FD "
               f"{a_fd / r.wave_amplitude:.5f}, err {a / a_fd - 1:.2e}")
     _print_harmonics(runs, j)
-    print(f"wrote {out}/ (amplitudes.csv, harmonics.csv, NetCDF + CSV time series, "
-          f"{', '.join(f.name for f in files)})")
+    print(f"wrote {out}/ (amplitudes.csv, harmonics.csv, NetCDF + CSV time series"
+          + "".join(f", {f.name}" for f in files) + ")")
     return 0
 
 
@@ -154,12 +158,13 @@ def _short_run(case, runs, out, args) -> int:
     files, _, _ = _run_figures(case, runs, out, f"lambda/L = {args.lambda_over_L:g}, "
                                                 f"{periods:.3g}-period record, no amplitudes",
                                amplitudes=False,
-                               physical=getattr(args, "physical_units", False))
+                               physical=getattr(args, "physical_units", False),
+                               figures=not getattr(args, "no_figures", False))
     _print_run_line(case, runs, args)
     print(f"no amplitudes: {runs[0].no_amplitudes}")
     stale = [f for f in ("amplitudes.csv", "harmonics.csv") if (out / f).exists()]
-    print(f"wrote {out}/ (NetCDF + CSV time series, {', '.join(f.name for f in files)}; no "
-          f"amplitudes.csv, harmonics.csv or amplitude figures"
+    print(f"wrote {out}/ (NetCDF + CSV time series" + "".join(f", {f.name}" for f in files)
+          + "; no amplitudes.csv, harmonics.csv or amplitude figures"
           + (f"; the {' and '.join(stale)} there are from an earlier run" if stale else "")
           + ")")
     return 0
@@ -301,6 +306,8 @@ def register(sub) -> None:
     s.add_argument("--physical-units", action="store_true",
                    help="figures in N m, N, m and x in m (default: nondimensional, "
                         "docs/conventions.md section 6)")
+    s.add_argument("--no-figures", action="store_true",
+                   help="write the result files only, no PNG (faster; as sea-states)")
     s.add_argument("--out", default="results/run")
     s.set_defaults(func=cmd_run)
 

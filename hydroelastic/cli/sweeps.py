@@ -73,18 +73,21 @@ def cmd_rao(args) -> int:
     tm, tv = section_tag(xs[j], case.length), section_tag(xs[jq], case.length)
     phys = getattr(args, "physical_units", False)
     sc = case.scales()
-    dense = _dense_raos(case, kinds, lols, j, jq, getattr(args, "coarse", False))
-    fm, fv = (sc["M"] / case.wave_amplitude, sc["V"] / case.wave_amplitude) if phys else (1, 1)
-    plots.rao_figure(table, f"M_nd@{tm}", "VBM / A (N m/m)" if phys else
-                     r"VBM / $\rho g A L^2 B$", f"{case.name}: VBM RAO at x/L = {tm}",
-                     out / "fig5_vbm_rao.png", factor=fm, lines=dense["M"])
-    plots.rao_figure(table, f"V_nd@{tv}", "VSF / A (N/m)" if phys else r"VSF / $\rho g A L B$",
-                     f"{case.name}: VSF RAO at x/L = {tv}", out / "fig8_vsf_rao.png",
-                     factor=fv, lines=dense["V"])
-    plots.deflection_figure(case, at_case_amplitude(case, rows) if phys else rows,
-                            f"{case.name}: deflection amplitude along the hull"
-                            + (f" (A = {case.wave_amplitude:g} m)" if phys else ""),
-                            out / "deflection_rao_along.png", physical=phys)
+    no_figures = getattr(args, "no_figures", False)     # demo passes none
+    if not no_figures:
+        dense = _dense_raos(case, kinds, lols, j, jq, getattr(args, "coarse", False))
+        fm, fv = ((sc["M"] / case.wave_amplitude, sc["V"] / case.wave_amplitude) if phys
+                  else (1, 1))
+        plots.rao_figure(table, f"M_nd@{tm}", "VBM / A (N m/m)" if phys else
+                         r"VBM / $\rho g A L^2 B$", f"{case.name}: VBM RAO at x/L = {tm}",
+                         out / "fig5_vbm_rao.png", factor=fm, lines=dense["M"])
+        plots.rao_figure(table, f"V_nd@{tv}", "VSF / A (N/m)" if phys else
+                         r"VSF / $\rho g A L B$", f"{case.name}: VSF RAO at x/L = {tv}",
+                         out / "fig8_vsf_rao.png", factor=fv, lines=dense["V"])
+        plots.deflection_figure(case, at_case_amplitude(case, rows) if phys else rows,
+                                f"{case.name}: deflection amplitude along the hull"
+                                + (f" (A = {case.wave_amplitude:g} m)" if phys else ""),
+                                out / "deflection_rao_along.png", physical=phys)
     worst = max(abs(r[f"M_nd@{tm}"] / r[f"M_nd@{tm}_fd"] - 1) for r in table)
     worst_w = max(abs(r[f"w_nd@{tm}"] / r[f"w_nd@{tm}_fd"] - 1) for r in table)
     peak = max(table, key=lambda r: r[f"M_nd@{tm}_fd"])
@@ -95,8 +98,9 @@ def cmd_rao(args) -> int:
           f"FD peak {peak[f'M_nd@{tm}_fd']:.4f} at lambda/L = {peak['lambda_over_L']:.3f}"
           f" (Froude-Krylov {case.froude_krylov}); midship deflection: largest difference "
           f"{worst_w:.2e}")
-    print(f"wrote {out}/rao.csv, rao.nc, fig5_vbm_rao.png, fig8_vsf_rao.png, "
-          f"deflection_rao_along.png")
+    print(f"wrote {out}/rao.csv, rao.nc" + ("" if no_figures else
+                                            ", fig5_vbm_rao.png, fig8_vsf_rao.png, "
+                                            "deflection_rao_along.png"))
     return 0
 
 
@@ -168,6 +172,8 @@ def register(sub) -> None:
     s.add_argument("--physical-units", action="store_true",
                    help="figures per m of wave amplitude (N m/m, N/m) and x in m "
                         "(default: nondimensional, docs/conventions.md section 6)")
+    s.add_argument("--no-figures", action="store_true",
+                   help="rao.csv and rao.nc only, no PNG (and no dense FD curves)")
     s.add_argument("--out", default="results/rao")
     s.add_argument("--resume", action="store_true",
                    help="keep the points already in OUT/rao.jsonl, run the rest")
