@@ -267,16 +267,22 @@ class FEStructure(StructureModel):
         v0 = None if qd0 is None else Phi @ np.asarray(qd0, float)
         self.set_initial(Phi @ np.asarray(q0, float), v0)
 
-    def set_initial_deflection(self, w):
-        """Start at rest from the nodal deflections w, the section rotations those the
-        deflections take under nodal forces alone (static condensation: (K d)_rot = 0)."""
+    def condensation(self):
+        """(C, R): the stiffness on the nodal deflections with the section rotations, which
+        no nodal load acts on, condensed out (C = K_ww - K_wr K_rr^-1 K_rw), and the map
+        R (n_dof, n_nodes) from nodal deflections to all dofs ((K R w)_rot = 0)."""
         K = self.K_total
         wd = np.asarray(self.fe.w_dofs)
         rd = np.setdiff1d(np.arange(K.shape[0]), wd)
-        d = np.zeros(K.shape[0])
-        d[wd] = np.asarray(w, dtype=float)
-        d[rd] = -np.linalg.solve(K[np.ix_(rd, rd)], K[np.ix_(rd, wd)] @ d[wd])
-        self.set_initial(d)
+        R = np.zeros((K.shape[0], wd.size))
+        R[wd, np.arange(wd.size)] = 1.0
+        R[rd] = -np.linalg.solve(K[np.ix_(rd, rd)], K[np.ix_(rd, wd)])
+        return K[wd] @ R, R
+
+    def set_initial_deflection(self, w):
+        """Start at rest from the nodal deflections w, the section rotations those the
+        deflections take under nodal forces alone (:meth:`condensation`)."""
+        self.set_initial(self.condensation()[1] @ np.asarray(w, dtype=float))
 
     def balance_force(self) -> np.ndarray:
         """The nodal load that holds the present deflections in static balance: the

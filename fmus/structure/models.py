@@ -187,9 +187,7 @@ class ModalStructure(StructureModel):
         L = self._loads
         M, V = L["Mq"] @ q, L["Vq"] @ q
         if self.section_method == "force-summation":
-            F_all = np.asarray(F_total, dtype=complex if np.iscomplexobj(F_total)
-                               or np.iscomplexobj(qdd) else float)
-            F_all = F_all - self.added_mass_inf @ (self.T @ qdd)
+            F_all = np.asarray(F_total) - self.added_mass_inf @ (self.T @ qdd)
             M = M + L["MF"] @ F_all + L["Ma"] @ qdd
             V = V + L["VF"] @ F_all + L["Va"] @ qdd
         return M, V

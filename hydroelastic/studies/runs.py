@@ -271,22 +271,6 @@ def still_water_start(p) -> dict:
                 start_in_balance=True)
 
 
-def _condensed_stiffness(case):
-    """The FE stiffness on the nodal deflections (the rotations, which carry no load,
-    condensed out): the stiffness the stations basis's equilibrium takes."""
-    wd, rd, K = _fe_stiffness(case)
-    return K[np.ix_(wd, wd)] - K[np.ix_(wd, rd)] @ np.linalg.solve(K[np.ix_(rd, rd)],
-                                                                     K[np.ix_(rd, wd)])
-
-
-def _fe_stiffness(case):
-    """(its deflection dofs, its rotation dofs, its stiffness K) of the case's FE model."""
-    from ..structure import structure_from_case
-    fe = structure_from_case(case, "fem", hydrostatics=False)
-    wd = np.asarray(fe.fe.w_dofs)
-    return wd, np.setdiff1d(np.arange(fe.K_struct.shape[0]), wd), fe.K_struct
-
-
 def still_water_equilibrium(case, basis: str, database, *, tol: float = 1e-9):
     """The interface displacements w of the hull at rest in calm water under the nonlinear
     hydrostatics and its weight (:func:`fmus.hydro.froude_krylov.static_equilibrium`
@@ -309,8 +293,8 @@ def still_water_equilibrium(case, basis: str, database, *, tol: float = 1e-9):
                               still_water_load=d["fk_weight"] + d["fk_buoyancy"])
     if basis == "modal":
         K = structure_from_case(case, "modal", basis, hydrostatics=False).K_struct
-    else:           # the stations basis: the FE model's nodal deflections
-        K = _condensed_stiffness(case)
+    else:           # the stations basis: the FE model's nodal deflections, rotations condensed
+        K = structure_from_case(case, "fem", hydrostatics=False).condensation()[0]
     w, res = static_equilibrium(loads, K)
     if basis == "modal":
         LOG.info("%s: still-water equilibrium heave %.4g m, pitch %.4g rad (residual %.3g N)",
