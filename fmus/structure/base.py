@@ -171,6 +171,6 @@ class StructureModel:
         q = np.linalg.solve(self.K_total, self.T.T @ np.asarray(F, dtype=float))
         z = np.zeros_like(q)
         M, V = self.section_loads(q, z, z, np.asarray(F, dtype=float))
-        if getattr(self, "weight_offset", None) is not None:
+        if self.weight_offset is not None:
             M, V = M + self.weight_offset[0], V + self.weight_offset[1]
         return dict(q=q, w=self.T @ q, M=M, V=V)

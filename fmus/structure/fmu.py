@@ -69,12 +69,10 @@ class _StructureSlave(HydroelasticSlave):
             raise ModelError(str(err)) from err
         self.core.set_force(self.F)
         self.F_previous = self.F.copy()
-        start = self._start_deflection()
-        if start:
-            if self.start_in_balance:        # the t0 load: the one the start is balanced by
-                F0 = self.core.balance_force()
-                self.core.set_force(F0)
-                self.F_previous = F0
+        if self._start_deflection() and self.start_in_balance:
+            F0 = self.core.balance_force()   # the t0 load: the one the start is balanced by
+            self.core.set_force(F0)
+            self.F_previous = F0
         # the output variables are the core's own output arrays (views of its y): a step
         # computes them in place, nothing is copied
         self.core.update_outputs()
@@ -135,11 +133,11 @@ class StructureModalSlave(_StructureSlave):
     """Modal beam: analytic (or FE) free-free modes, exact Duhamel per wet mode."""
 
     kind = "modal"
+    description = ("Free-free Euler-Bernoulli beam, modal superposition with exact "
+                   "Duhamel integration of the wet modes (paper's IRF method)")
 
     def _options(self):
         return dict(section_loads=self.config.get("section_loads", "force-summation"))
-    description = ("Free-free Euler-Bernoulli beam, modal superposition with exact "
-                   "Duhamel integration of the wet modes (paper's IRF method)")
 
 
 class StructureFEMSlave(_StructureSlave):

@@ -122,7 +122,7 @@ class ModalStructure(StructureModel):
             ops = dict(MF=zero_F, VF=zero_F, Mq=ei[:, None] * W2,
                        Vq=ei[:, None] * W3 + dei[:, None] * W2, Ma=zero_q, Va=zero_q)
         self._loads = ops
-        self.set_weight_in_force(getattr(self, "weight_in_force", False))
+        self.set_weight_in_force(self.weight_in_force)
 
     def load_operators(self):
         """(MF, VF): the section loads per unit interface load; None for the
