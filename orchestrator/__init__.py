@@ -21,6 +21,9 @@ wiring, stepping, relaxation, units
     arrays), one communication step of each scheme (input semantics,
     prediction weights), the interface updates of the iterative scheme, one
     FMU with its ctypes exchange buffers.
+fastloop
+    The time loop of the explicit schemes compiled (C, bit-identical to the Python
+    loop), for systems of FMUs that run no Python (not pythonfmu FMUs).
 results
     Recording of a run and :func:`write_results` (NetCDF and CSV).
 errors

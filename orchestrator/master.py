@@ -54,7 +54,7 @@ import xarray as xr
 
 from fmpy.fmi1 import FMICallException
 
-from . import interrupt
+from . import fastloop, interrupt
 from .errors import DivergenceError, FMUError, MasterError
 from .results import _Recording, write_results
 from .stepping import _Stepping
@@ -115,8 +115,10 @@ class _Progress:
 class _Master(_Setup, _Stepping, _Recording):
     """State of one run (use :func:`run`)."""
 
-    def __init__(self, system: System, progress=None):
+    def __init__(self, system: System, progress=None, loop=None):
         system.validate()
+        self.loop = fastloop.choice(loop)   # auto, python, compiled (orchestrator.fastloop)
+        self.loop_used = None
         self.system = system
         self.scheme = system.scheme
         self.kind = system.scheme.kind
@@ -237,6 +239,10 @@ class _Master(_Setup, _Stepping, _Recording):
             check_status(st, "fmi2DoStep")
 
     def _simulate(self):
+        fast = fastloop.plan(self, self.loop)
+        self.loop_used = "python" if fast is None else "compiled"
+        if fast is not None:
+            return self._simulate_compiled(fast)
         kind = self.kind
         step = self._step_iterative if kind == "iterative" else self._step_explicit
         every, N = self.system.record_every, self.n_steps
@@ -269,6 +275,26 @@ class _Master(_Setup, _Stepping, _Recording):
             LOG.warning("iterative scheme: %d of %d steps did not converge to tolerance %.3e "
                         "within %d iterations (see the 'residual' variable)", self.not_converged,
                         N, self.scheme.tolerance, self.scheme.max_iterations)
+
+    def _simulate_compiled(self, fast):
+        """The time loop of the explicit schemes in C (:mod:`orchestrator.fastloop`: the
+        same steps, bit-identical), in chunks that end where ``_simulate`` reports
+        progress; a pending signal is raised between chunks."""
+        N, stride = self.n_steps, self.progress.stride
+        n = 0
+        while n < N:
+            end = min(N, n + fastloop.CHUNK, (n // stride + 1) * stride)
+            r = fast.run(n, end)
+            if r == fastloop.FMI_FAILED:
+                raise FMICallException(function=fast.failed_call, status=fast.failed_status)
+            if r == fastloop.DIVERGED:
+                self._diverged(fast.failed_unit)
+            if end % stride == 0 or end == N:
+                self.progress(end)
+            if interrupt.pending is not None:
+                interrupt.check()
+            n = end
+        self.status = "completed"
 
     # -- failures ---------------------------------------------------------------
     def _fmu_error(self, exc, u, call=None):
