@@ -51,6 +51,26 @@ def _augmented_dofs(basis, mesh) -> tuple[dict, list, list]:
     return dofs, names, dnames
 
 
+def diffraction_potentials(solver, problems) -> list:
+    """(problem, panel potential) of diffraction problems at speed, without the potential's
+    gradient on the panels that Capytaine's solve adds for its pressure (p = i omega_e rho
+    phi + rho U d phi / dx, a matrix of Green-function gradients: 9.5 s of the 22 s of a
+    solve of issc_6750teu's 5598 panels): the slender model integrates the potential
+    alone (its U d/dx term by parts, module docstring).  The equations of
+    ``BEMSolver._solve`` (indirect method): K sigma = the body condition, phi = S sigma,
+    the matrices at the encounter wave number (cached by the engine)."""
+    out = []
+    for pb in problems:
+        S, K = solver.engine.build_matrices(
+            pb.body.mesh_including_lid, pb.body.mesh_including_lid,
+            free_surface=pb.free_surface, water_depth=pb.water_depth,
+            wavenumber=pb.encounter_wavenumber, adjoint_double_layer=True,
+            diagonal_term_in_double_layer=True)
+        sources = solver.engine.linear_solver(K, np.asarray(pb.boundary_condition, complex))
+        out.append((pb, np.asarray(S @ sources)))
+    return out
+
+
 def solve(hull, basis, omegas, headings, *, U: float, rho: float, g: float, depth: float,
           x_ref: float, progress: bool = True):
     """The database arrays at forward speed U by the slender-body corrections (module
@@ -81,8 +101,7 @@ def solve(hull, basis, omegas, headings, *, U: float, rho: float, g: float, dept
         warnings.simplefilter("ignore", np.exceptions.ComplexWarning)
         res_r = solver.solve_all(rad, keep_details=False, progress_bar=progress,
                                  _check_wavelength=False)
-        res_d = solver.solve_all(dif, keep_details=True, progress_bar=progress,
-                                 _check_wavelength=False)
+        res_d = diffraction_potentials(solver, dif)
     ds = cpt.assemble_dataset(res_r, hydrostatics=False)
     n = len(names)
     allnames = names + dnames
@@ -101,12 +120,11 @@ def solve(hull, basis, omegas, headings, *, U: float, rho: float, g: float, dept
     X_D = np.zeros((w.size, len(heads), n), complex)
     X_FK = np.zeros_like(X_D)
     enc = np.zeros((w.size, len(heads)))
-    for r in res_d:
-        pb = r.problem
+    for pb, pot in res_d:
         i, j = int(np.argmin(np.abs(w - pb.omega))), heads.index(float(pb.wave_direction))
         we = float(encounter(pb.omega, pb.wavenumber, U, pb.wave_direction))
         enc[i, j] = we
-        pot = np.asarray(r.potential)[body.hull_mask]
+        pot = pot[body.hull_mask]
         G = body.integrate_pressure(1j * we * rho * pot)
         X_D[i, j] = [G[a] - U / (1j * we) * G[b] for a, b in zip(names, dnames)]
         fk = froude_krylov_force(cpt.DiffractionProblem(
