@@ -34,7 +34,7 @@ from .case_checks import (CaseError, DEFLECTIONS, EXTRAPOLATE, MAX_CASE_BYTES,
                           integer, lid_setting, mesh_digest, mesh_path, number, number_list,
                           segments_csv, show, string, type_name)
 from .dispersion import frequency_from_wavelength, wavenumber
-from .operation import KEYS as OPERATION_KEYS, Operation, operation
+from .operation import KEYS as OPERATION_KEYS, UNKEYED as OPERATION_UNKEYED, Operation, operation
 from .hull_checks import check_mesh_hull, check_tables, check_trim, check_units
 from .slamming_settings import KEYS as SLAMMING_KEYS, slamming_extra
 
@@ -171,9 +171,9 @@ class Case(Operation):
                 d.pop(k)
         if self.mesh_to_deck:    # the file's content, not where it is
             d["mesh_to_deck"] = mesh_digest(self.mesh_to_deck)
-        # [loads] (section moduli, SCF, ...) is post-processing, [slamming] the Slamming
-        # FMU's alone (its own build key): neither is in the key
-        d["extra"] = {k: v for k, v in d["extra"].items() if k not in ("loads", "slamming")}
+        # [loads] (section moduli, SCF, ...), the design loads' speed per Hs and heading
+        # weights are post-processing, [slamming] the Slamming FMU's alone: none in the key
+        d["extra"] = {k: v for k, v in d["extra"].items() if k not in OPERATION_UNKEYED}
         if self.mesh_file:       # the mesh's content, not where the case is installed
             d["mesh_sha"] = mesh_digest(self.mesh_file)
             d["mesh_file"] = Path(self.mesh_file).name
@@ -309,7 +309,7 @@ def from_dict(data: dict, base_dir: Path = CASES_DIR, source: str = "") -> Case:
                 database=_database(t["hydro"], base_dir),
                 extra=dict({"loads": _loads(data["loads"], len(structure["x_sections"]))}
                            if "loads" in data else {}, **slamming_extra(data, base_dir, hull),
-                           **operation(t, hull["length"])))
+                           **operation(t, hull["length"], base_dir)))
     check_case(case)
     check_units(case)              # rho, g in SI
     check_tables(case)             # x/L for metres, before the covering rule

@@ -10,7 +10,8 @@ import re
 
 #: the unit of each CSV column a reader knows without a unit in its name (the scatter files)
 COLUMN_UNITS = {"Hs": "m", "Tp": "s", "Tz": "s", "gamma": "-", "occurrences": "-",
-                "probability": "-", "weight": "-", "n_seeds": "-", "seed": "-"}
+                "probability": "-", "weight": "-", "n_seeds": "-", "seed": "-",
+                "froude_number": "-"}
 #: other spellings of the units in a ``name [unit]`` header
 UNIT_SPELLINGS = {"deg": "deg", "degree": "deg", "degrees": "deg", "s": "s", "sec": "s",
                   "second": "s", "seconds": "s", "m": "m", "kg": "kg", "kn": "kn",

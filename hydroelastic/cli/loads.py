@@ -73,13 +73,41 @@ def _levels(text, name, lo, hi) -> tuple:
     return vals
 
 
+def add_speed_per_hs(p) -> None:
+    """``--speed-per-hs FILE``: the ship's speed against Hs (docs/forward-speed.md)."""
+    p.add_argument("--speed-per-hs", default=None, metavar="FILE",
+                   help="CSV of the speed against Hs (Hs [m], speed [kn] or froude_number "
+                        "[-]; linear between the points, a repeated Hs a step): the speed of "
+                        "every sea state (over the scatter's speed_kn column and the case's "
+                        "operation.speed_per_hs); not with --froude-number")
+
+
+def speed_table(args, case):
+    """The ``--speed-per-hs`` table (None without it); refused with ``--froude-number``."""
+    from ..loads.speeds import read_speed_csv
+    if getattr(args, "speed_per_hs", None) is None:
+        return None
+    if getattr(args, "froude_number", None) is not None:
+        raise ValueError("--froude-number and --speed-per-hs: give one of them (one speed for "
+                         "every sea state, or a speed per Hs)")
+    return read_speed_csv(args.speed_per_hs, case.length, case.g)
+
+
+def design_cells(args, case) -> list:
+    """The cells of ``--scatter`` with their speed (the precedence of
+    :mod:`hydroelastic.loads.speeds`) and spread over the headings when they have none."""
+    from ..loads import scatter, speeds
+    cells = speeds.assign_speeds(scatter.read_diagram(args.scatter), case,
+                                 command_line=args.froude_number is not None,
+                                 table=speed_table(args, case),
+                                 what=f"--scatter {args.scatter}")
+    return speeds.spread_headings(cells, case)
+
+
 def cell_case(case, c):
-    """The case a scatter cell sails: at its ``speed_kn`` (the case's own speed without
-    the column; docs/forward-speed.md)."""
-    from ..operation import KNOT, with_speed
-    if c.get("speed_kn") is None:
-        return case
-    return with_speed(case, c["speed_kn"] * KNOT / math.sqrt(case.g * case.length))
+    """The case a scatter cell sails (:func:`hydroelastic.loads.speeds.cell_case`)."""
+    from ..loads.speeds import cell_case as sailed
+    return sailed(case, c)
 
 
 def transfer_key(c) -> tuple:
@@ -130,9 +158,13 @@ def _check_energy(args, cells, transfers) -> None:
             100 * long_term.ENERGY_FRACTION, 100 * float(frac.min()))
 
 
-def _cell_moments(args, case, cells, quantity, sections, transfers, journal):
-    """Cell moments (journalled: an interrupted run keeps the finished cells)."""
+def _cell_moments(args, case, cells, quantity, sections, transfers, journal, wf=False):
+    """Cell moments (journalled: an interrupted run keeps the finished cells); with ``wf``
+    also those of the wave-frequency part, omega_e <= the split frequency of the
+    sea-states records (``SPLIT_FRACTION`` x the wet 2-node frequency,
+    :func:`hydroelastic.loads.short_term.split_wf_hf`): the damage without springing."""
     from ..loads import spectral
+    from ..loads.short_term import SPLIT_FRACTION
     from ..studies.journal import point_key
     rows = []
     for c in cells:
@@ -141,18 +173,24 @@ def _cell_moments(args, case, cells, quantity, sections, transfers, journal):
                         cell={k: c.get(k) for k in ("Hs", "Tp", "gamma", "spectrum",
                                                      "heading_deg", "speed_kn")})
         row = journal.get(key)
-        if row is None:
+        if row is None or (wf and "m_wf" not in row):   # (a journal of before the WF part)
             tr = transfers[transfer_key(c)]
             lo, hi = spectral.component_range(c["Tp"])
             lo, hi = max(lo, tr.omega[0]), min(hi, tr.wave_top())
-            row = dict(m={str(n): [0.0] * len(sections) for n in (0, 1, 2, 4)}, fraction=0.0)
+            zero = {str(n): [0.0] * len(sections) for n in (0, 1, 2, 4)}
+            row = dict(m=zero, fraction=0.0, **({"m_wf": zero} if wf else {}))
             if hi > lo:
                 om = np.linspace(lo, hi, 1501)
+                ome = tr.encounter(om)
                 Sw = spectral.wave_spectrum(c)(om)
                 S = np.abs(tr.at(quantity, om)[:, sections]) ** 2 * Sw[:, None]
                 row = dict(m={str(n): v.tolist() for n, v in spectral.moments(
-                    om, S, omega_e=tr.encounter(om)).items()},
+                    om, S, omega_e=ome).items()},
                            fraction=float(np.trapezoid(Sw, om) / (c["Hs"] ** 2 / 16)))
+                if wf:
+                    low = (ome <= SPLIT_FRACTION * tr.two_node_omega)[:, None]
+                    row["m_wf"] = {str(n): v.tolist() for n, v in spectral.moments(
+                        om, np.where(low, S, 0.0), omega_e=ome).items()}
             journal.append(key, row)
         rows.append(row)
     return rows
@@ -161,11 +199,11 @@ def _cell_moments(args, case, cells, quantity, sections, transfers, journal):
 def cmd_long_term(args) -> int:
     """Long-term exceedance of a section load over a scatter diagram; return values."""
     from ..case import resolve
-    from ..loads import figures, long_term, report, scatter
+    from ..loads import figures, long_term, report
     from ..studies.journal import Journal
     from .common import with_froude_number
     case = with_froude_number(resolve(args.case), args)
-    cells = scatter.read_diagram(args.scatter)
+    cells = design_cells(args, case)
     q = args.quantity
     j = _section(case, args.section)
     probs = _levels(args.probability, "--probability", 0, 1)
@@ -374,11 +412,11 @@ def _print_long_term(args, case, cells, values, anchor, unit, lt, frac, p, q, xl
 def cmd_fatigue(args) -> int:
     """Spectral fatigue damage (narrow band, range counting, Dirlik) over a scatter diagram."""
     from ..case import resolve
-    from ..loads import fatigue, figures, long_term, report, scatter
+    from ..loads import fatigue, figures, long_term, report
     from ..studies.journal import Journal
     from .common import with_froude_number
     case = with_froude_number(resolve(args.case), args)
-    cells = scatter.read_diagram(args.scatter)
+    cells = design_cells(args, case)
     Z = fatigue.section_moduli(case, args.section_modulus)
     if Z is None:
         raise ValueError("fatigue needs section moduli: give --section-modulus (m3) or the "
@@ -394,7 +432,7 @@ def cmd_fatigue(args) -> int:
     transfers = _transfers(case, args.structure, cells)
     _check_energy(args, cells, transfers)
     journal = Journal(out / "fatigue.jsonl", resume=args.resume)
-    mom = _cell_moments(args, case, cells, "M", secs, transfers, journal)
+    mom = _cell_moments(args, case, cells, "M", secs, transfers, journal, wf=True)
     life = years * long_term.SECONDS_PER_YEAR * args.at_sea_fraction
     rows, totals = _fatigue_rows(case, cells, mom, Z, scf, curve, life, fatigue)
     report.write_table(out / "fatigue_cells.csv", rows, list(rows[0]))
@@ -411,11 +449,11 @@ def cmd_fatigue(args) -> int:
           f"{curve.describe()}, SCF {scf:g}), {years:g} years at sea fraction "
           f"{args.at_sea_fraction:g}, in {time.perf_counter() - t0:.1f} s")
     print(f"{'x/L':>6} {'Z (m3)':>8} {'D narrow band':>14} {'D range count':>14} "
-          f"{'D Dirlik':>10} {'life Dirlik (y)':>16}")
+          f"{'D Dirlik':>10} {'life Dirlik (y)':>16} {'HF share':>9}")
     for t in totals:
         print(f"{t['x_over_L']:6.3f} {t['section_modulus_m3']:8.3g} {t['damage_narrow_band']:14.4e} "
               f"{t['damage_range_counting']:14.4e} {t['damage_dirlik']:10.4e} "
-              f"{t['life_dirlik_years']:16.4g}")
+              f"{t['life_dirlik_years']:16.4g} {t['springing_share_dirlik']:9.2%}")
     print(f"wrote {args.out}/fatigue_cells.csv, fatigue_life.csv"
           + ("" if args.no_figures else ", damage_heatmap.png"))
     return 0
@@ -431,6 +469,9 @@ def _fatigue_rows(case, cells, mom, Z, scf, curve, life, fatigue):
             k = (scf / Z[j] / 1e6) ** 2
             m = {n: r["m"][str(n)][j] * k for n in (0, 1, 2, 4)}
             d = fatigue.spectral_damage(m, 1.0, curve)      # per second in the cell
+            m_wf = {n: r["m_wf"][str(n)][j] * k for n in (0, 1, 2, 4)}
+            d["dirlik_wf"] = fatigue.spectral_damage(m_wf, 1.0, curve)["dirlik"] \
+                if m_wf[0] > 0 else 0.0                     # without the springing part
             row = dict(name=c["name"], Hs=c["Hs"], Tp=c["Tp"], heading_deg=c["heading_deg"],
                        **({"speed_kn": c.get("speed_kn")} if any_speed else {}),
                        p=c["p"], section=j, x_section=x, x_over_L=x / case.length,
@@ -442,13 +483,15 @@ def _fatigue_rows(case, cells, mom, Z, scf, curve, life, fatigue):
                                        section_modulus_m3=float(Z[j]), scf=scf,
                                        sn_curve=curve.name,
                                        damage_narrow_band=0.0, damage_range_counting=0.0,
-                                       damage_dirlik=0.0))
+                                       damage_dirlik=0.0, damage_dirlik_wf=0.0))
             for n in d:
                 t[f"damage_{n}"] += row[f"damage_{n}_life"]
     totals = list(tot.values())
     for t in totals:
         t["life_dirlik_years"] = (life / t["damage_dirlik"] / long_term.SECONDS_PER_YEAR
                                   if t["damage_dirlik"] > 0 else math.inf)
+        t["springing_share_dirlik"] = (1 - t["damage_dirlik_wf"] / t["damage_dirlik"]
+                                       if t["damage_dirlik"] > 0 else math.nan)
     return rows, totals
 
 
@@ -492,6 +535,7 @@ def register(sub) -> None:
                         "a finished sea-states --out folder, weighted by its occurrences")
     add_partial_spectra(s)
     add_froude_number(s)
+    add_speed_per_hs(s)
     s.add_argument("--no-figures", action="store_true", help="the CSV files only, no PNG")
     s.add_argument("--out", default="results/long_term")
     s.add_argument("--resume", action="store_true",
@@ -510,6 +554,7 @@ def register(sub) -> None:
                    help="fraction of the design life at sea")
     add_partial_spectra(s)
     add_froude_number(s)
+    add_speed_per_hs(s)
     s.add_argument("--no-figures", action="store_true", help="the CSV files only, no PNG")
     s.add_argument("--out", default="results/fatigue")
     s.add_argument("--resume", action="store_true",

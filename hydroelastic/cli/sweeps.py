@@ -11,7 +11,7 @@ from .common import (Bar, add_case, add_coarse, add_deflection_x, add_froude_kry
                      add_radiation, add_structure, add_wave_options, case_lambdas,
                      check_wave_options, deflection_x, out_folder, positive_float,
                      positive_int, write_csv)
-from .loads import add_design_options
+from .loads import add_design_options, add_speed_per_hs
 
 
 #: points of the frequency-domain curves of the RAO figures
@@ -111,8 +111,9 @@ def cmd_sea_states(args) -> int:
     values (time domain beside frequency domain; fatigue with --section-modulus)."""
     from ..case import resolve
     from ..studies.sea_states import sea_states
-    from .loads import design_summary
+    from .loads import design_summary, speed_table
     case = with_slamming(with_froude_number(resolve(args.case), args), args)
+    table = speed_table(args, case)             # --speed-per-hs, before any run
     t0 = time.perf_counter()
     bar = Bar("sea states")
     try:
@@ -122,7 +123,9 @@ def cmd_sea_states(args) -> int:
                           progress=bar, resume=args.resume, analysis=not args.no_analysis,
                           section_modulus=args.section_modulus, sn_curve=args.sn_curve,
                           scf=args.scf, split_fraction=args.split_fraction,
-                          figures=not args.no_figures, froude_krylov=args.froude_krylov)
+                          figures=not args.no_figures, froude_krylov=args.froude_krylov,
+                          speed_per_hs=table,
+                          command_line_speed=args.froude_number is not None)
     finally:
         bar.close()
     print(f"{len(rows)} sea states in {time.perf_counter() - t0:.1f} s "
@@ -186,7 +189,7 @@ def register(sub) -> None:
     add_case(s)
     s.add_argument("--scatter", required=True,
                    help="CSV with Hs, Tp (or Tz), heading_deg, duration_s (optional gamma, "
-                        "spectrum, seed, name, n_seeds, occurrences)")
+                        "spectrum, seed, name, n_seeds, occurrences, speed_kn)")
     add_structure(s, both=False)
     s.add_argument("--dt", type=positive_float, default=None, help="step (s), default Tp/50")
     add_radiation(s)
@@ -206,6 +209,7 @@ def register(sub) -> None:
                    help="series and midship statistics only (no design values)")
     add_froude_krylov(s)
     add_froude_number(s)
+    add_speed_per_hs(s)
     s.set_defaults(func=cmd_sea_states)
 
     s = sub.add_parser("bench", help="performance benchmark (benchmarks/run.py)")

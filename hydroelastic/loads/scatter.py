@@ -11,12 +11,14 @@ A scatter-diagram CSV has one row per cell (``#`` lines are comments):
   Pierson-Moskowitz, 0.778 for JONSWAP gamma 3.3, as DNV-RP-C205 sec. 3.5.5);
 - ``occurrences`` (any non-negative counts: per 100 000, hours...) or
   ``probability`` (summing to 1): normalised to probabilities p_i;
-- ``heading_deg`` (default 180, head seas) and ``weight``: the share of the cell's
-  time at that heading (and speed); rows of the same (Hs, T) cell must have weights
-  summing to 1 (default: one row, weight 1).  ``speed_kn`` (knots, >= 0): the ship's
-  forward speed in that cell (e.g. reduced in heavy weather); without the column every
-  cell sails at the case's speed (``[operation]``, ``--froude-number``; 0 at rest).  Each
-  speed has its own database (docs/forward-speed.md);
+- ``heading_deg`` (default 180, head seas; without it ``long-term`` and ``fatigue``
+  spread the row over the database's headings, :mod:`hydroelastic.loads.speeds`) and
+  ``weight``: the share of the cell's time at that heading (and speed); rows of the same
+  (Hs, T) cell must have weights summing to 1 (default: one row, weight 1).  ``speed_kn``
+  (knots, >= 0): the ship's forward speed in that cell (e.g. reduced in heavy weather);
+  without the column the case's speed per Hs or its speed
+  (:func:`hydroelastic.loads.speeds.assign_speeds`).  Each speed has its own database
+  (docs/forward-speed.md);
 - ``gamma`` (default 3.3) and ``spectrum`` (``jonswap`` default, ``pm``).
 
 Shipped diagram (``data/``): the IACS Rec. 34 North Atlantic table could not be
@@ -148,7 +150,7 @@ def _cell(r, k, path, period, count):
     return dict(Hs=hs, Tp=tp, T_given=T, period=period, count=c, spectrum=spectrum,
                 gamma=gamma if spectrum == "jonswap" else 1.0, heading_deg=head % 360.0,
                 weight=weight, name=(r.get("name") or f"c{k - 1:04d}").strip(), row=k,
-                speed_kn=speed)
+                speed_kn=speed, heading_given=bool((r.get("heading_deg") or "").strip()))
 
 
 def read_diagram(path) -> list[dict]:

@@ -39,9 +39,10 @@ from ..loads.spectral import COMPONENT_RANGE, component_range
 from ..results import recorded_deflection
 
 from .checks import MAX_STEPS
-from .journal import Journal, key_fields, point_key
+from .journal import Journal, point_key
 from .pool import run_jobs
 from .prepare import prepare
+from .series_files import read_series, series_belongs, series_key  # noqa: F401
 from .sweeps import RADIATION
 
 LOG = logging.getLogger(__name__)
@@ -56,7 +57,7 @@ def read_scatter(path) -> list[dict]:
         raise FileNotFoundError(f"scatter file {str(path)!r} {what}; give a CSV file")
     from ..case_checks import csv_dict_rows
     known = ("Hs", "Tp", "Tz", "heading_deg", "duration_s", "gamma", "spectrum", "seed",
-             "name", "n_seeds", "occurrences")
+             "name", "n_seeds", "occurrences", "speed_kn")
     with path.open(newline="", encoding="utf-8-sig") as fh:
         rows = csv_dict_rows(fh.read(), known)     # "Hs [m]" headers too
     if not rows:
@@ -98,6 +99,8 @@ def read_scatter(path) -> list[dict]:
         if not (s["occurrences"] >= 0 and math.isfinite(s["occurrences"])):
             raise ValueError(f"scatter file {path}, row {k + 2}: occurrences = "
                              f"{s['occurrences']} must be a finite number >= 0")
+        if (r.get("speed_kn") or "").strip():       # knots >= 0 (docs/forward-speed.md)
+            s["speed_kn"] = _speed(r["speed_kn"], path, k)
         if period == "Tz":
             from ..loads.scatter import tz_over_tp
             s["Tz"] = s["Tp"]
@@ -163,6 +166,17 @@ def _seed(text, k) -> int:
         raise ValueError(f"seed = {text!r}; allowed an integer 0-{MAX_SEED} (the Hydro "
                          f"FMU's seed is a 32-bit FMI Integer)")
     return int(text)
+
+
+def _speed(text, path, k) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v >= 0):
+        raise ValueError(f"scatter file {path}, row {k + 2}: speed_kn = {text.strip()!r}; "
+                         f"allowed: a speed in knots >= 0")
+    return v
 
 
 def _n_seeds(text, path, k) -> int:
@@ -319,7 +333,8 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
                out_dir=None, progress=None, resume: bool = False, analysis: bool = True,
                section_modulus=None, sn_curve: str = "D-air", scf: float | None = None,
                split_fraction: float | None = None, figures: bool = True,
-               froude_krylov: str | None = None) -> list[dict]:
+               froude_krylov: str | None = None, speed_per_hs=None,
+               command_line_speed: bool = False) -> list[dict]:
     """Run the sea states of a scatter (a CSV path or a list of dicts).
 
     Returns one dict per record (the summary columns plus the series ``time``,
@@ -342,7 +357,11 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
     ``sn_curve`` and the stress concentration factor ``scf`` (None: the case's
     ``[loads] scf``, else 1).  ``froude_krylov`` ("linear", "nonlinear", None: the case's
     ``hydro.froude_krylov``): the Froude-Krylov and hydrostatic loads of the Hydro FMU
-    (docs/nonlinear-loads.md).
+    (docs/nonlinear-loads.md).  Each sea state sails its speed
+    (:func:`hydroelastic.loads.speeds.assign_speeds`: ``command_line_speed`` when the
+    case carries ``--froude-number``, else the row's ``speed_kn``, else ``speed_per_hs``
+    or the case's ``operation.speed_per_hs``, else the case's speed): one database and
+    one set of FMUs per speed.
     """
     if radiation not in RADIATION:
         raise ValueError(f"radiation = {radiation!r}; allowed: convolution, state-space")
@@ -351,14 +370,23 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
     states = read_scatter(scatter) if isinstance(scatter, (str, Path)) else list(scatter)
     states = expand_seeds(states)
     check_names(states)
-    prepared = prepare(case, structure, build_dir)
-    check_states(case, states, prepared.database, dt)
-    ctx = _analysis_context(case, structure, states, prepared.database, section_modulus,
-                            sn_curve, scf, split_fraction) if analysis else None
-    jobs = [(case, structure, s, dt, radiation, build_dir) for s in states]
+    from ..loads.speeds import assign_speeds, cell_case
+    states = assign_speeds(states, case, command_line=command_line_speed, table=speed_per_hs,
+                           what=f"scatter {scatter}" if isinstance(scatter, (str, Path))
+                           else "the sea states")
+    sailed = [cell_case(case, s) for s in states]       # one case (key) per speed
+    groups = {c.key(): c for c in sailed}
+    ctx = {}
+    for k, c in groups.items():             # every group checked before the first run
+        mine = [s for s, cs in zip(states, sailed) if cs.key() == k]
+        db = prepare(c, structure, build_dir).database
+        check_states(c, mine, db, dt)
+        ctx[k] = _analysis_context(c, structure, mine, db, section_modulus, sn_curve, scf,
+                                   split_fraction) if analysis else None
+    jobs = [(c, structure, s, dt, radiation, build_dir) for c, s in zip(sailed, states)]
     # the key holds the step taken (Tp / 50 or dt), not the option
     def key(j):
-        return point_key(study="sea-state", case=case.key(), structure=j[1], state=j[2],
+        return point_key(study="sea-state", case=j[0].key(), structure=j[1], state=j[2],
                          dt=j[2]["Tp"] / 50 if j[3] is None else float(j[3]), radiation=j[4],
                          **slamming_key(case))
 
@@ -369,25 +397,25 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
     def finished(k, row):
         if out is not None:
             write_series(row, out, key=keys[k])
-        if ctx is not None:
-            _analyse(row, ctx, case, out, figures)
+        if analysis:
+            _analyse(row, ctx[sailed[k].key()], sailed[k], out, figures)
 
     rows = run_jobs(_sea_state_job, jobs, scheduler=scheduler, processes=processes,
                     progress=progress, cost=lambda j: j[2]["duration_s"] / j[2]["Tp"],
-                    on_result=finished if (out is not None or ctx is not None) else None,
+                    on_result=finished if (out is not None or analysis) else None,
                     journal=journal, key=key,
                     kept=lambda k, row: series_belongs(dict(row, name=states[k]["name"]),
                                                        out, keys[k]),
                     to_journal=lambda row: {k: v for k, v in row.items()
                                             if k not in SERIES + ("short_term", "fatigue")})
-    for row in rows:
+    for k, row in enumerate(rows):
         if "time" not in row:            # resumed: the series is in its file
             row.update(read_series(row, out))
-            if ctx is not None:
-                _analyse(row, ctx, case, out, figures)
+            if analysis:
+                _analyse(row, ctx[sailed[k].key()], sailed[k], out, figures)
     if out is not None:
         write_summary(rows, out)
-        if ctx is not None:
+        if analysis:
             write_loads_tables(rows, out)
         else:
             _stale_design_files(rows, out)
@@ -467,11 +495,13 @@ def write_summary(rows, out_dir) -> Path:
     from ..loads.report import design_unit
     from ..results import csv_header
     path = Path(out_dir) / "sea_states.csv"
+    cols = SUMMARY_COLUMNS + (("speed_kn",) if any("speed_kn" in r for r in rows) else ())
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow([csv_header(c, design_unit(c)) for c in SUMMARY_COLUMNS])
+        w.writerow([csv_header(c, design_unit(c)) for c in cols])
         for r in rows:
-            w.writerow([repr(r[c]) if isinstance(r[c], float) else r[c] for c in SUMMARY_COLUMNS])
+            w.writerow([repr(r.get(c, "")) if isinstance(r.get(c), float) else r.get(c, "")
+                        for c in cols])
     return path
 
 
@@ -524,53 +554,6 @@ def write_series(r, out_dir, key: str | None = None) -> Path:
         w.writerows(zip(map(repr, r["time"].tolist()), map(repr, r["eta"].tolist()),
                         map(repr, r["M"].tolist())))
     return out / f"{stem}.nc"
-
-
-def series_key(path) -> str | None:
-    """The ``journal_key`` of a ``vbm_<name>.nc`` (None: no such file, it does not open,
-    or it was written without one)."""
-    import xarray as xr
-    try:
-        with xr.open_dataset(path) as ds:
-            return ds.attrs.get("journal_key")
-    except (OSError, ValueError, RuntimeError):
-        return None
-
-
-def series_belongs(r, out_dir, key: str) -> bool:
-    """Whether the series files of a journal row are there and belong to its ``key``;
-    False (the point is run again, with a warning) if a file is missing, does not open
-    or holds another run's series."""
-    if out_dir is None:
-        return True
-    out = Path(out_dir)
-    stem = f"vbm_{r['name']}"
-    if not (out / f"{stem}.csv").is_file():
-        why = f"{stem}.csv is missing"
-    elif (got := series_key(out / f"{stem}.nc")) is None:
-        why = f"{stem}.nc is missing or unreadable"
-    elif got != key:
-        theirs, ours = key_fields(got), key_fields(key)
-        diff = sorted(k for k in set(theirs) | set(ours) if theirs.get(k) != ours.get(k))
-        why = f"{stem}.nc holds another run's series (differing: {', '.join(diff)})"
-    else:
-        return True
-    LOG.warning("resume: sea state %r is run again: %s", r["name"], why)
-    return False
-
-
-def read_series(r, out_dir) -> dict:
-    """The series of a finished sea state from its ``vbm_<name>.nc``."""
-    import xarray as xr
-    with xr.open_dataset(Path(out_dir) / f"vbm_{r['name']}.nc") as ds:
-        out = dict(time=ds["time"].values.copy(), M=ds["M_mid"].values.copy(),
-                   eta=ds["eta"].values.copy())
-        if "M" in ds:
-            out.update(M_all=ds["M"].values.copy(), V_all=ds["V"].values.copy())
-        if "w" in ds:          # files of the versions before the deflection have none
-            out.update(w_all=ds["w"].values.copy(), heave=ds["heave"].values.copy(),
-                       pitch=ds["pitch"].values.copy())
-        return out
 
 
 def write_sea_states(rows, out_dir) -> Path:
