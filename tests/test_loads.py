@@ -313,7 +313,26 @@ def test_long_term_and_fatigue_commands(tmp_path, capsys, case):
         d = [float(r[k]) for k in ("damage_range_counting", "damage_dirlik",
                                    "damage_narrow_band")]
         assert d[0] <= d[1] <= d[2]
+        assert 0 <= float(r["damage_dirlik_wf"]) <= d[1]
     assert (out3 / "damage_heatmap.png").is_file()
+    # the springing share of the damage: Dirlik without the HF part (omega > 0.75 x the
+    # 2-node frequency, the sea-states records' split) against the state's own spectra
+    spring = tmp_path / "spring.csv"
+    spring.write_text("Hs,Tp,occurrences\n3.0,9.2,1\n")
+    assert main(["fatigue", "--scatter", str(spring), "--section-modulus", "30",
+                 "--out", str(tmp_path / "fs"), "--no-figures"]) == 0
+    j = case.midship_section
+    got = float(list(read_csv_rows(tmp_path / "fs" / "fatigue_life.csv"))[j][
+        "springing_share_dirlik"])
+    from hydroelastic.loads import fatigue
+    full = spectral.transfer_functions(case, "modal", prepare(case, "modal").database)
+    sp = spectral.state_spectra(full, dict(STATE, Hs=3.0, Tp=9.2), 1.0,
+                                0.75 * full.two_node_omega)    # the fatigue command's
+    k = (1 / 30 / 1e6) ** 2
+    d_of = lambda s: fatigue.spectral_damage({n: s[f"m{n}"][j] * k for n in (0, 1, 2, 4)},
+                                             1.0, fatigue.parse_curve("D-air"))["dirlik"]
+    want = 1 - d_of(sp.wf["M"]) / d_of(sp.stats["M"])
+    assert 0.01 < got == pytest.approx(want, rel=0.03)      # measured 4.7 % (docs)
 
 
 def _case_with_loads(tmp_path, loads: str) -> str:
