@@ -37,6 +37,7 @@ from ..fmu_support import HydroelasticSlave, ModelError, check_finite, check_out
 from ..variables import HYDRO
 from .coefficients import HydroCoefficients
 from .froude_krylov import STRETCHINGS, FroudeKrylovLoads
+from .predicted_loads import PredictedLoads
 from .radiation import HydroModel
 from .waves import irregular_wave, regular_wave
 
@@ -121,14 +122,17 @@ class HydroSlave(HydroelasticSlave):
         diffraction = self.data["diffraction_real"] + 1j * self.data["diffraction_imag"]
         return dataclasses.replace(coefficients, excitation=diffraction)
 
-    def _froude_krylov(self, wave) -> FroudeKrylovLoads:
+    def _froude_krylov(self, wave):
         cfg, d = self.config["froude_krylov"], self.data
         depth = math.inf if cfg["depth"] is None else float(cfg["depth"])
-        return FroudeKrylovLoads(
+        loads = FroudeKrylovLoads(
             d["fk_triangles"], d["fk_basis_x"], d["fk_basis"], wave, rho=cfg["rho"],
             g=cfg["g"], depth=depth, x_ref=cfg["x_ref"],
             stretching=STRETCHINGS[int(self.wave_stretching)],
             still_water_load=d["fk_weight"] + d["fk_buoyancy"])
+        every = int(self.froude_krylov_every)
+        # evaluated every n-th step and predicted between (fmus.hydro.predicted_loads)
+        return loads if every == 1 else PredictedLoads(loads, every)
 
     def step(self, current_time, step_size):
         if self.model is None:
@@ -173,6 +177,8 @@ class HydroSlave(HydroelasticSlave):
         if self.fk is not None:
             F_fk, F_hs = self.fk.loads(out["time"], w)
             out = dict(out, F=out["F"] + F_fk + F_hs, F_fk=F_fk, F_hs=F_hs)
+            if isinstance(self.fk, PredictedLoads):
+                self.fk_prediction_error = self.fk.prediction_error
         names = OUTPUTS[:3] if self.fk is None else OUTPUTS
         for name in names:
             getattr(self, name)[:] = out[name]
@@ -184,7 +190,9 @@ class HydroSlave(HydroelasticSlave):
             return None
         return dict(model=self.model.get_state(),
                     out={k: getattr(self, k).copy() for k in OUTPUTS},
-                    eta=self.eta)
+                    eta=self.eta, fk_prediction_error=self.fk_prediction_error,
+                    fk=(self.fk.get_state() if isinstance(self.fk, PredictedLoads)
+                        else None))
 
     def set_core_state(self, state):
         if state is None or self.model is None:
@@ -193,3 +201,6 @@ class HydroSlave(HydroelasticSlave):
         for k, v in state["out"].items():
             getattr(self, k)[:] = v
         self.eta = state["eta"]
+        self.fk_prediction_error = state["fk_prediction_error"]
+        if state["fk"] is not None:
+            self.fk.set_state(state["fk"])

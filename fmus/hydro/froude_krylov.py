@@ -492,6 +492,39 @@ class FroudeKrylovLoads:
             F_hs = F_hs - self.still_water_panels + self.still_water_load
         return F[0], F_hs
 
+    def linear_transfer(self, chunk: int = 2_000_000) -> np.ndarray:
+        """f (n_c, n_dof) complex: the linear Froude-Krylov force of the hull at rest on
+        its calm wetted surface, F_fk,i(t) = r(t) Re sum_k a_k e^{i (omega_k t + phase_k)}
+        f_ki with f_ki = - rho g sum_q (A_z / 3) Z_k(z_q) e^{-i k_k xi_q} phi_i(x_q), the
+        same quadrature as :meth:`loads` (the waterline's triangles cut at z = 0)."""
+        w = self._waves
+        if w is None:
+            return np.zeros((0, self.n_dof), dtype=complex)
+        S = self._vert.z[self._corner]
+        wet = S <= 0.0
+        nw = np.count_nonzero(wet, axis=1)
+        sel = np.flatnonzero(np.repeat(nw == 3, 3))
+        q = self._quad
+        x, y, z = q.x[sel], q.y[sel], q.z[sel]
+        c = -self.rho_g * self._wq[sel]
+        part = np.flatnonzero((nw == 1) | (nw == 2))
+        if part.size:
+            xc, yc, zc, wc = self._cut(part, S[part], wet[part], nw[part])
+            x, y, z = np.concatenate([x, xc]), np.concatenate([y, yc]), np.concatenate([z, zc])
+            c = np.concatenate([c, -self.rho_g * wc])
+        j, f = self.grid.index(x)
+        phi = self.grid.phi[:, j] * (1.0 - f) + self.grid.phi[:, j + 1] * f   # (n_dof, n_p)
+        xi = w.xi(x, y)
+        kh = None if math.isinf(self.depth) else w.k * self.depth
+        out = np.zeros((w.n_c, self.n_dof), dtype=complex)
+        step = max(1, chunk // max(x.size, 1))
+        for k0 in range(0, w.n_c, step):
+            k = w.k[k0:k0 + step]
+            Z = _profile(z[:, None] * k[None, :], None if kh is None else kh[k0:k0 + step])
+            E = Z * np.exp(-1j * xi[:, None] * k[None, :]) * c[:, None]        # (n_p, n_k)
+            out[k0:k0 + step] = E.T @ phi.T
+        return out
+
     def hydrostatic(self, w) -> np.ndarray:
         """F_hs (n_dof,) in calm water with the hull at w (as :meth:`loads` returns it)."""
         F_hs = self._raw(0.0, w, calm=True)[1]

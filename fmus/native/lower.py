@@ -284,7 +284,7 @@ def lower_hydro(slave, h: float) -> tuple[Program, dict]:
     wave("step")
     finish("step")
     arrays = {"v": v, "w": w, "a": a, "F_exc": exc, "eta": exc + n, "F_rad": rad, "F": tot,
-              "F_fk": zeros, "F_hs": zeros + n}
+              "F_fk": zeros, "F_hs": zeros + n, "fk_prediction_error": zeros}
     return prog, arrays
 
 

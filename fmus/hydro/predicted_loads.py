@@ -1,0 +1,151 @@
+"""The wetted-hull loads evaluated every n-th communication step, predicted in between.
+
+A whipping-resolving step (a tenth of the wet 2-node period) is much shorter than the
+wave's: the pressure integration over the instantaneous wetted hull
+(:class:`fmus.hydro.froude_krylov.FroudeKrylovLoads`, milliseconds a step on a ship's
+mesh) then dominates a run while the loads it gives vary at the wave's frequencies.
+This wrapper evaluates it at every ``every``-th communication point t_k and predicts
+it in between (a multirate split, documented in docs/nonlinear-loads.md, "Whipping at
+the cost of the waves"):
+
+    G(t) = [F_fk(t, w) - F_lin(t),  F_hs(t, w) + C w],
+
+C the calm-water hydrostatic stiffness of the hull at rest
+(:meth:`FroudeKrylovLoads.stiffness`) and F_lin the linear Froude-Krylov force on the
+calm wetted hull (:meth:`FroudeKrylovLoads.linear_transfer`, the same quadrature), is
+what remains of the loads once their linear parts are taken out: the nonlinear part,
+smooth at the wave's frequencies even when w carries the hull girder's vibration and
+the sea short waves. Between the evaluations, with both linear parts taken at every
+step,
+
+    F_fk(t) ~ Lagrange_p[G_fk(t_k), ...](t) + F_lin(t),
+    F_hs(t) ~ Lagrange_p[G_hs(t_k), ...](t) - C w(t),
+
+the polynomial of degree p (``order``, default 2) through the last p + 1 evaluations
+extrapolated to t (fewer at the start, when the ramp keeps the waves small). The
+error of the prediction is O((omega Delta)^(p + 1)) of the nonlinear part for a
+component of frequency omega, Delta the interval between evaluations; it is measured
+as the run goes: at each evaluation (once p + 1 are stored) the prediction for that
+instant (the farthest extrapolation) is compared with the evaluated loads, and
+:attr:`PredictedLoads.prediction_error` is the largest difference over the largest
+wave-induced load (F_fk + F_hs minus its value at the first evaluation, the
+still-water state), the worst dof.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .panels import FroudeKrylovError
+
+#: the largest allowed degree of the prediction polynomial (its weights grow with it)
+MAX_ORDER = 3
+
+
+class PredictedLoads:
+    """(F_fk, F_hs) of a :class:`~fmus.hydro.froude_krylov.FroudeKrylovLoads` evaluated at
+    every ``every``-th call of :meth:`loads` and predicted in between (module docstring).
+
+    Parameters
+    ----------
+    loads : FroudeKrylovLoads
+        The wetted-hull loads.
+    every : int
+        Evaluate at calls 0, every, 2 every, ... (1: at every call, the plain loads).
+    order : int
+        Degree p of the prediction polynomial, 0 (held) to 3.
+    """
+
+    def __init__(self, loads, every: int, order: int = 2):
+        if int(every) != every or every < 1:
+            raise FroudeKrylovError(f"every = {every!r} must be an integer >= 1")
+        if int(order) != order or not 0 <= order <= MAX_ORDER:
+            raise FroudeKrylovError(f"order = {order!r} must be an integer in [0, {MAX_ORDER}]")
+        self.model, self.every, self.order = loads, int(every), int(order)
+        self.n_dof = loads.n_dof
+        self.C = loads.stiffness() if self.every > 1 else np.zeros((self.n_dof, self.n_dof))
+        waves = loads._waves
+        self._f = loads.linear_transfer() if (self.every > 1 and waves is not None) else None
+        if self._f is not None:
+            self._waves = waves
+            self._af = (waves.amplitudes * np.exp(1j * waves.phases))[:, None] * self._f
+        self._calls = 0
+        self._times: list[float] = []
+        self._values: list[np.ndarray] = []     # [F_fk, F_hs + C w] (2, n_dof) per evaluation
+        self._first = None                      # F_fk + F_hs of the first evaluation
+        self._error = np.zeros(self.n_dof)      # largest |predicted - evaluated| per dof
+        self._scale = np.zeros(self.n_dof)      # largest |F_fk + F_hs - first| per dof
+        self.evaluations = 0
+
+    @property
+    def prediction_error(self) -> float:
+        """The largest prediction error over the largest wave-induced load (worst dof); 0
+        until two evaluations have been compared (and always with ``every = 1``)."""
+        ok = self._scale > 0
+        if not ok.any():
+            return 0.0
+        return float((self._error[ok] / self._scale[ok]).max())
+
+    def linear(self, t: float) -> np.ndarray:
+        """F_lin(t) (n_dof,): the linear Froude-Krylov force on the calm wetted hull."""
+        if self._f is None:
+            return np.zeros(self.n_dof)
+        e = np.exp(1j * self._waves.omegas * t)
+        return self._waves.ramp(t) * (e @ self._af).real
+
+    def _predict(self, t: float) -> np.ndarray:
+        """The Lagrange polynomial through the stored evaluations, at t."""
+        ts = self._times
+        out = np.zeros((2, self.n_dof))
+        for j, (tj, vj) in enumerate(zip(ts, self._values)):
+            lj = 1.0
+            for m, tm in enumerate(ts):
+                if m != j:
+                    lj *= (t - tm) / (tj - tm)
+            out += lj * vj
+        return out
+
+    def loads(self, t: float, w) -> tuple[np.ndarray, np.ndarray]:
+        """(F_fk, F_hs) at time t with the hull at w: evaluated at every ``every``-th call,
+        else predicted (module docstring)."""
+        w = np.asarray(w, dtype=float)
+        evaluate = self._calls % self.every == 0
+        self._calls += 1
+        if self.every == 1:
+            return self.model.loads(t, w)
+        t = float(t)
+        Cw, lin = self.C @ w, self.linear(t)
+        if not evaluate:
+            p = self._predict(t)
+            return p[0] + lin, p[1] - Cw
+        F_fk, F_hs = self.model.loads(t, w)
+        self.evaluations += 1
+        value = np.stack([F_fk - lin, F_hs + Cw])
+        total = F_fk + F_hs
+        if self._first is None:
+            self._first = total.copy()
+        if len(self._times) == self.order + 1:
+            p = self._predict(t)
+            np.maximum(self._error, np.abs(p[0] + p[1] - value[0] - value[1]), out=self._error)
+        np.maximum(self._scale, np.abs(total - self._first), out=self._scale)
+        self._times.append(float(t))
+        self._values.append(value)
+        if len(self._times) > self.order + 1:
+            del self._times[0], self._values[0]
+        return F_fk, F_hs
+
+    # the FMU's state (get/set FMU state, the iterative schemes' rollback)
+    def get_state(self) -> dict:
+        return dict(calls=self._calls, times=list(self._times),
+                    values=[v.copy() for v in self._values],
+                    first=None if self._first is None else self._first.copy(),
+                    error=self._error.copy(), scale=self._scale.copy(),
+                    evaluations=self.evaluations)
+
+    def set_state(self, state: dict) -> None:
+        self._calls = int(state["calls"])
+        self._times = list(state["times"])
+        self._values = [np.array(v, dtype=float) for v in state["values"]]
+        self._first = None if state["first"] is None else np.array(state["first"], dtype=float)
+        self._error = np.array(state["error"], dtype=float)
+        self._scale = np.array(state["scale"], dtype=float)
+        self.evaluations = int(state["evaluations"])
