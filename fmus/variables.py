@@ -372,12 +372,13 @@ HYDRO = (
                     "extrapolation: Jacobi, Gauss-Seidel hydro first), the hull placed at "
                     "w + v h/2 + a h^2/2 at the step end; 1 interpolated between the step's "
                     "ends (iterative, Gauss-Seidel structure first): w + v h/2"),
-    Var("froude_krylov_every", PAR, INT, start=1, range="[1, 1000]",
+    Var("froude_krylov_every", PAR, INT, start=1, range="[0, 1000]",
         description="froude_krylov = 1: the wetted-hull loads evaluated at every n-th "
-                    "communication point and predicted in between (their linear restoring "
+                    "communication point and predicted in between (their linear parts "
                     "taken at every step, the rest extrapolated by a quadratic; "
                     "docs/nonlinear-loads.md, whipping at the cost of the waves); 1: at "
-                    "every step"),
+                    "every step; 0: n chosen at the first step so that the evaluations are "
+                    "at most T / 50 apart (T the period of the largest wave component)"),
     Var("fk_prediction_error", OUT, unit="1",
         description="froude_krylov_every > 1: the largest difference between the predicted "
                     "and the evaluated F_fk + F_hs at an evaluation, over the largest "

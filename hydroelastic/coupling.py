@@ -41,6 +41,23 @@ def array_size(fmu_path, name: str) -> int:
     return sum(1 for v in md.modelVariables if v.name.startswith(name + "["))
 
 
+def froude_krylov_interval(value) -> int:
+    """The Hydro FMU's ``froude_krylov_every`` from n (an integer 1 to 1000) or "auto" (0:
+    the FMU evaluates the wetted-hull loads about T / 50 apart, docs/nonlinear-loads.md);
+    anything else is refused in one line."""
+    if isinstance(value, str) and value.strip().lower() == "auto":
+        return 0
+    try:
+        n = int(value)
+        ok = n == float(value) and 1 <= n <= 1000 and not isinstance(value, bool)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ValueError(f"froude_krylov_every = {value!r}: allowed are auto or an integer "
+                         "1 to 1000 (the wetted-hull loads evaluated at every n-th step)")
+    return n
+
+
 def step_means(scheme: Scheme) -> int:
     """The Hydro FMU's ``step_means`` for a scheme: 1 (interpolated between the step's ends)
     when the Hydro FMU gets the fresh structure outputs (iterative schemes, Gauss-Seidel
@@ -138,6 +155,8 @@ def coupled_system(structure_fmu, hydro_fmu, *, step_size: float, stop_time: flo
         conns += connect_arrays("slamming", "F", "structure", "F_slam", n)
         if default_record:
             record = record + ["slamming.F[*]"]
+    if froude_krylov and default_record:
+        record = record + ["hydro.fk_prediction_error"]   # 0 unless froude_krylov_every > 1
     return System(
         components=components,
         connections=conns, start_time=0.0, stop_time=stop_time, step_size=step_size,

@@ -32,6 +32,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
+import logging
 import math
 from dataclasses import asdict
 from pathlib import Path
@@ -40,6 +41,8 @@ import numpy as np
 import xarray as xr
 
 from orchestrator.files import atomic_path
+
+LOG = logging.getLogger(__name__)
 
 #: the quantities at the output sections: name -> (recorded prefix, units, long name)
 SECTION_QUANTITIES = {
@@ -255,6 +258,24 @@ def _coords(case, ds, x_deflection):
                                     dict(units="1", long_name="x_deflection / L"))}
 
 
+#: above this estimate of the wetted-hull loads' prediction error a run warns
+PREDICTION_WARNING = 0.05
+
+
+def froude_krylov_prediction(ds, what: str) -> float | None:
+    """The Hydro FMU's ``fk_prediction_error`` at the end of a record (its loads evaluated
+    every n-th step and predicted between: docs/nonlinear-loads.md), None when not
+    recorded; a warning naming ``what`` above :data:`PREDICTION_WARNING`."""
+    if "hydro.fk_prediction_error" not in ds:
+        return None
+    err = float(ds["hydro.fk_prediction_error"].values[-1])
+    if err > PREDICTION_WARNING:
+        LOG.warning("%s: the wetted-hull loads predicted between their evaluations "
+                    "(froude_krylov_every) were up to %.1f %% of the wave-induced loads off "
+                    "(worst dof); evaluate them more often", what, 100 * err)
+    return err
+
+
 def run_dataset(case, ds, prepared, system=None, run=None, status="completed",
                 x_deflection=None) -> xr.Dataset:
     """The self-describing Dataset of a regular-wave run (``run``: a WaveRun for the steady
@@ -304,6 +325,9 @@ def run_dataset(case, ds, prepared, system=None, run=None, status="completed",
     out.attrs.update(provenance(case, prepared, system))
     out.attrs.update(title=f"{case.name}: regular-wave co-simulation ({prepared.structure} "
                            f"structure)", status=status)
+    err = froude_krylov_prediction(ds, f"{case.name} {prepared.structure}")
+    if err is not None:
+        out.attrs["froude_krylov_prediction_error"] = err
     if run is not None:
         out.attrs.update(lambda_over_L=float(run.lambda_over_L), omega=float(run.omega),
                          wave_amplitude=float(case.wave_amplitude))

@@ -131,8 +131,9 @@ class HydroSlave(HydroelasticSlave):
             stretching=STRETCHINGS[int(self.wave_stretching)],
             still_water_load=d["fk_weight"] + d["fk_buoyancy"])
         every = int(self.froude_krylov_every)
-        # evaluated every n-th step and predicted between (fmus.hydro.predicted_loads)
-        return loads if every == 1 else PredictedLoads(loads, every)
+        # evaluated every n-th step and predicted between (fmus.hydro.predicted_loads); 0:
+        # chosen at the first step, evaluations about T / 50 apart
+        return loads if every == 1 else PredictedLoads(loads, every or None)
 
     def step(self, current_time, step_size):
         if self.model is None:
@@ -154,6 +155,8 @@ class HydroSlave(HydroelasticSlave):
         v = check_finite("v", self.v)
         w = check_finite("w", self.w) if self.hydro_side else None
         a = check_finite("a", self.a) if self.hydro_side else None
+        if isinstance(self.fk, PredictedLoads) and self.fk.every is None:
+            self.fk.choose(step_size)
         out = self.model.step(v, step_size, w, a)
         self._publish(out, self._hull_position(v, step_size))
 

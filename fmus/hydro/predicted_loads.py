@@ -49,25 +49,26 @@ class PredictedLoads:
     ----------
     loads : FroudeKrylovLoads
         The wetted-hull loads.
-    every : int
-        Evaluate at calls 0, every, 2 every, ... (1: at every call, the plain loads).
+    every : int or None
+        Evaluate at calls 0, every, 2 every, ... (1: at every call, the plain loads);
+        None: chosen by :meth:`choose` from the step (before the second call).
     order : int
         Degree p of the prediction polynomial, 0 (held) to 3.
     """
 
     def __init__(self, loads, every: int, order: int = 2):
-        if int(every) != every or every < 1:
-            raise FroudeKrylovError(f"every = {every!r} must be an integer >= 1")
+        if every is not None and (int(every) != every or every < 1):
+            raise FroudeKrylovError(f"every = {every!r} must be an integer >= 1 (or None: "
+                                    "chosen from the first step, :meth:`choose`)")
         if int(order) != order or not 0 <= order <= MAX_ORDER:
             raise FroudeKrylovError(f"order = {order!r} must be an integer in [0, {MAX_ORDER}]")
-        self.model, self.every, self.order = loads, int(every), int(order)
+        self.model, self.order = loads, int(order)
+        self.every = None if every is None else int(every)
         self.n_dof = loads.n_dof
-        self.C = loads.stiffness() if self.every > 1 else np.zeros((self.n_dof, self.n_dof))
-        waves = loads._waves
-        self._f = loads.linear_transfer() if (self.every > 1 and waves is not None) else None
-        if self._f is not None:
-            self._waves = waves
-            self._af = (waves.amplitudes * np.exp(1j * waves.phases))[:, None] * self._f
+        self.C = np.zeros((self.n_dof, self.n_dof))
+        self._f, self._linear_done, self._pending = None, False, None
+        if self.every is not None and self.every > 1:
+            self._linear_parts()
         self._calls = 0
         self._times: list[float] = []
         self._values: list[np.ndarray] = []     # [F_fk, F_hs + C w] (2, n_dof) per evaluation
@@ -84,6 +85,36 @@ class PredictedLoads:
         if not ok.any():
             return 0.0
         return float((self._error[ok] / self._scale[ok]).max())
+
+    def _linear_parts(self) -> None:
+        """C and the linear Froude-Krylov transfer f (the second: with waves), once."""
+        if self._linear_done:
+            return
+        self._linear_done = True
+        loads = self.model
+        self.C = loads.stiffness()
+        waves = self._waves = loads._waves
+        if waves is not None:
+            self._f = loads.linear_transfer()
+            self._af = (waves.amplitudes * np.exp(1j * waves.phases))[:, None] * self._f
+
+    def choose(self, h: float, per_period: int = 50) -> int:
+        """Set ``every`` (when None) so that the evaluations are at most T / ``per_period``
+        apart, T = 2 pi / omega of the waves' largest component (a regular wave's period,
+        about Tp of a sea); steps of h already that long keep every = 1."""
+        if self.every is None:
+            waves = self.model._waves
+            if waves is None:
+                self.every = 1
+            else:
+                omega = float(waves.omegas[int(np.argmax(waves.amplitudes))])
+                self.every = max(1, int(2 * np.pi / omega / (per_period * h) + 1e-9))
+            if self.every > 1:
+                self._linear_parts()
+                if self._pending is not None:
+                    self._record(*self._pending)
+            self._pending = None
+        return self.every
 
     def linear(self, t: float) -> np.ndarray:
         """F_lin(t) (n_dof,): the linear Froude-Krylov force on the calm wetted hull."""
@@ -107,19 +138,28 @@ class PredictedLoads:
     def loads(self, t: float, w) -> tuple[np.ndarray, np.ndarray]:
         """(F_fk, F_hs) at time t with the hull at w: evaluated at every ``every``-th call,
         else predicted (module docstring)."""
-        w = np.asarray(w, dtype=float)
-        evaluate = self._calls % self.every == 0
+        w, t = np.asarray(w, dtype=float), float(t)
+        if self.every is None and self._calls > 0:
+            raise FroudeKrylovError("PredictedLoads: every not chosen (call choose(h) "
+                                    "after the first evaluation)")
+        evaluate = self.every is None or self._calls % self.every == 0
         self._calls += 1
         if self.every == 1:
             return self.model.loads(t, w)
-        t = float(t)
-        Cw, lin = self.C @ w, self.linear(t)
         if not evaluate:
             p = self._predict(t)
-            return p[0] + lin, p[1] - Cw
+            return p[0] + self.linear(t), p[1] - self.C @ w
         F_fk, F_hs = self.model.loads(t, w)
+        if self.every is None:          # the first evaluation: kept until choose()
+            self._pending = (t, w.copy(), F_fk.copy(), F_hs.copy())
+        else:
+            self._record(t, w, F_fk, F_hs)
+        return F_fk, F_hs
+
+    def _record(self, t, w, F_fk, F_hs) -> None:
+        """Store an evaluation; compare it with its prediction (the error estimate)."""
         self.evaluations += 1
-        value = np.stack([F_fk - lin, F_hs + Cw])
+        value = np.stack([F_fk - self.linear(t), F_hs + self.C @ w])
         total = F_fk + F_hs
         if self._first is None:
             self._first = total.copy()
@@ -127,21 +167,22 @@ class PredictedLoads:
             p = self._predict(t)
             np.maximum(self._error, np.abs(p[0] + p[1] - value[0] - value[1]), out=self._error)
         np.maximum(self._scale, np.abs(total - self._first), out=self._scale)
-        self._times.append(float(t))
+        self._times.append(t)
         self._values.append(value)
         if len(self._times) > self.order + 1:
             del self._times[0], self._values[0]
-        return F_fk, F_hs
 
     # the FMU's state (get/set FMU state, the iterative schemes' rollback)
     def get_state(self) -> dict:
-        return dict(calls=self._calls, times=list(self._times),
+        return dict(every=self.every, pending=self._pending, calls=self._calls,
+                    times=list(self._times),
                     values=[v.copy() for v in self._values],
                     first=None if self._first is None else self._first.copy(),
                     error=self._error.copy(), scale=self._scale.copy(),
                     evaluations=self.evaluations)
 
     def set_state(self, state: dict) -> None:
+        self.every, self._pending = state["every"], state["pending"]
         self._calls = int(state["calls"])
         self._times = list(state["times"])
         self._values = [np.array(v, dtype=float) for v in state["values"]]

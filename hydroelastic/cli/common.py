@@ -221,6 +221,26 @@ def add_froude_krylov(p) -> None:
                         " default the case's hydro.froude_krylov")
 
 
+def add_froude_krylov_every(p) -> None:
+    """``--froude-krylov-every N|auto`` (the nonlinear loads evaluated every N-th step)."""
+    p.add_argument("--froude-krylov-every", default=1, metavar="N|auto",
+                   help="with --froude-krylov nonlinear: evaluate the wetted-hull loads at "
+                        "every N-th step and predict them between (auto: about T/50 apart; "
+                        "for whipping-resolving steps, docs/nonlinear-loads.md); default 1")
+
+
+def froude_krylov_every(args, case) -> int:
+    """The Hydro FMU's froude_krylov_every of ``--froude-krylov-every`` (refused with the
+    linear loads)."""
+    from ..coupling import froude_krylov_interval
+    value = getattr(args, "froude_krylov_every", 1)
+    every = froude_krylov_interval(value)
+    if every != 1 and case.froude_krylov != "nonlinear":
+        raise ValueError(f"--froude-krylov-every {value}: only with --froude-krylov nonlinear "
+                         "(the case's loads are linear)")
+    return every
+
+
 def add_wave_options(p, every_point: bool = False) -> None:
     """``--amplitude`` / ``--steepness`` (one of them) and ``--froude-krylov``."""
     of = " of every point" if every_point else ""

@@ -14,7 +14,8 @@ from .common import (Bar, add_case, add_coarse, add_deflection_x, add_froude_num
                      add_radiation, add_structure, add_wave_options, case_lambdas,
                      check_wave_options, deflection_x, ints, out_file, out_folder,
                      positive_float, positive_int, with_froude_number, write_csv,
-                     add_slamming, with_slamming)
+                     add_slamming, with_slamming, add_froude_krylov_every,
+                     froude_krylov_every)
 
 EXTRAPOLATIONS = ["hold", "linear", "quadratic"]
 
@@ -101,6 +102,9 @@ def cmd_run(args) -> int:
     check_wave_options(args, base, structures(args.structure), [args.lambda_over_L],
                        f"--lambda-over-L {args.lambda_over_L:g}")      # before any solve
     hydro_parameters = {"radiation_model": RADIATION[args.radiation]}
+    every = froude_krylov_every(args, base)
+    if every != 1:
+        hydro_parameters["froude_krylov_every"] = every
     out = out_folder(args.out)
     runs = []
     for kind in structures(args.structure):
@@ -305,6 +309,7 @@ def register(sub) -> None:
                         "two fit windows: the record and its time signals, no amplitudes")
     add_radiation(s)
     add_wave_options(s)
+    add_froude_krylov_every(s)
     add_slamming(s)
     add_coarse(s)
     add_deflection_x(s)

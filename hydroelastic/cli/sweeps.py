@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from .common import (Bar, add_case, add_coarse, add_deflection_x, add_froude_krylov,
+                     add_froude_krylov_every,
                      add_froude_number, with_froude_number, add_slamming, with_slamming,
                      add_radiation, add_structure, add_wave_options, case_lambdas,
                      check_wave_options, deflection_x, out_folder, positive_float,
@@ -125,7 +126,8 @@ def cmd_sea_states(args) -> int:
                           scf=args.scf, split_fraction=args.split_fraction,
                           figures=not args.no_figures, froude_krylov=args.froude_krylov,
                           speed_per_hs=table,
-                          command_line_speed=args.froude_number is not None)
+                          command_line_speed=args.froude_number is not None,
+                          froude_krylov_every=args.froude_krylov_every)
     finally:
         bar.close()
     print(f"{len(rows)} sea states in {time.perf_counter() - t0:.1f} s "
@@ -208,6 +210,7 @@ def register(sub) -> None:
     s.add_argument("--no-analysis", action="store_true",
                    help="series and midship statistics only (no design values)")
     add_froude_krylov(s)
+    add_froude_krylov_every(s)
     add_froude_number(s)
     add_speed_per_hs(s)
     s.set_defaults(func=cmd_sea_states)

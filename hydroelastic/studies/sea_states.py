@@ -34,9 +34,9 @@ from orchestrator.master import run as run_master
 
 from ..bounds import inward, rounded
 from ..case import resolve
-from ..coupling import coupled_system
+from ..coupling import coupled_system, froude_krylov_interval
 from ..loads.spectral import COMPONENT_RANGE, component_range
-from ..results import recorded_deflection
+from ..results import froude_krylov_prediction, recorded_deflection
 
 from .checks import MAX_STEPS
 from .journal import Journal, point_key
@@ -278,7 +278,7 @@ def turning_points(y) -> np.ndarray:
 
 def _sea_state_job(job):
     t0 = time.perf_counter()
-    case, structure, s, dt, radiation, build_dir = job
+    case, structure, s, dt, radiation, build_dir, every = job
     p = prepare(case, structure, build_dir)
     case = p.case
     h = default_step(case, s) if dt is None else float(dt)
@@ -290,20 +290,25 @@ def _sea_state_job(job):
               gamma=s["gamma"], seed=int(s["seed"]), wave_duration=n * h,
               wave_heading=math.radians(s["heading_deg"]), ramp_time=ramp,
               radiation_model=RADIATION[radiation])
+    nonlinear = case.froude_krylov == "nonlinear"
+    if nonlinear:
+        hp["froude_krylov_every"] = every            # docs/nonlinear-loads.md
     n_dof = int(p.database.sizes["radiating_dof"])
     record = ([f"structure.M[{k + 1}]" for k in range(len(xs))]
               + [f"structure.V[{k + 1}]" for k in range(len(xs))] + ["hydro.eta"]
               + [f"structure.w[{i + 1}]" for i in range(n_dof)]
-              + ["structure.q[1]", "structure.q[2]"])
+              + ["structure.q[1]", "structure.q[2]"]
+              + (["hydro.fk_prediction_error"] if nonlinear else []))
     from ..slamming import slamming_unit
     from .runs import still_water_start
     sp = still_water_start(p)      # a nonlinear case starts from its still-water balance
     system = coupled_system(p.structure_fmu, p.hydro_fmu, step_size=h, stop_time=n * h,
                             hydro_parameters=hp, structure_parameters=sp or None,
-                            froude_krylov=case.froude_krylov == "nonlinear", record=record,
+                            froude_krylov=nonlinear, record=record,
                             name=f"{case.name}_{structure}_{s['name']}",
                             **slamming_unit(p))          # the case's slamming.enabled
     ds = run_master(for_run(system))
+    froude_krylov_prediction(ds, f"{case.name} sea state {s['name']}")
     t = ds["time"].values
     M_all = np.stack([ds[f"structure.M[{k + 1}]"].values for k in range(len(xs))], axis=1)
     V_all = np.stack([ds[f"structure.V[{k + 1}]"].values for k in range(len(xs))], axis=1)
@@ -334,7 +339,7 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
                section_modulus=None, sn_curve: str = "D-air", scf: float | None = None,
                split_fraction: float | None = None, figures: bool = True,
                froude_krylov: str | None = None, speed_per_hs=None,
-               command_line_speed: bool = False) -> list[dict]:
+               command_line_speed: bool = False, froude_krylov_every=1) -> list[dict]:
     """Run the sea states of a scatter (a CSV path or a list of dicts).
 
     Returns one dict per record (the summary columns plus the series ``time``,
@@ -361,12 +366,18 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
     (:func:`hydroelastic.loads.speeds.assign_speeds`: ``command_line_speed`` when the
     case carries ``--froude-number``, else the row's ``speed_kn``, else ``speed_per_hs``
     or the case's ``operation.speed_per_hs``, else the case's speed): one database and
-    one set of FMUs per speed.
+    one set of FMUs per speed.  ``froude_krylov_every`` (n or "auto"): the Hydro
+    FMU's interval between the wetted-hull evaluations (docs/nonlinear-loads.md,
+    "Whipping at the cost of the waves").
     """
+    every = froude_krylov_interval(froude_krylov_every)
     if radiation not in RADIATION:
         raise ValueError(f"radiation = {radiation!r}; allowed: convolution, state-space")
     from .runs import with_froude_krylov
     case = with_froude_krylov(resolve(case), froude_krylov)
+    if every != 1 and case.froude_krylov != "nonlinear":
+        raise ValueError(f"froude_krylov_every = {froude_krylov_every!r}: only with the "
+                         "nonlinear Froude-Krylov loads (froude_krylov = \"nonlinear\")")
     states = read_scatter(scatter) if isinstance(scatter, (str, Path)) else list(scatter)
     states = expand_seeds(states)
     check_names(states)
@@ -383,12 +394,14 @@ def sea_states(case, scatter, *, structure: str = "modal", dt=None, processes: i
         check_states(c, mine, db, dt)
         ctx[k] = _analysis_context(c, structure, mine, db, section_modulus, sn_curve, scf,
                                    split_fraction) if analysis else None
-    jobs = [(c, structure, s, dt, radiation, build_dir) for c, s in zip(sailed, states)]
+    jobs = [(c, structure, s, dt, radiation, build_dir, every)
+            for c, s in zip(sailed, states)]
     # the key holds the step taken (Tp / 50 or dt), not the option
     def key(j):
         return point_key(study="sea-state", case=j[0].key(), structure=j[1], state=j[2],
                          dt=j[2]["Tp"] / 50 if j[3] is None else float(j[3]), radiation=j[4],
-                         **slamming_key(case))
+                         **slamming_key(case), **({} if j[6] == 1 else
+                                                  dict(froude_krylov_every=j[6])))
 
     keys = [key(j) for j in jobs]
     out = None if out_dir is None else Path(out_dir)
