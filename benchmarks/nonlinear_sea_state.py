@@ -148,8 +148,15 @@ def loads_timing(n: int = 50, reps: int = 5) -> dict:
     return dict(loads=out, rates=rates, n_triangles=int(d["fk_triangles"].shape[0]))
 
 
-def cosim_timing(slice_s: float = 600.0, dts=(TP / 50, 0.05), slamming: bool = True) -> dict:
-    """The co-simulation slices (module docstring, 2)."""
+#: the co-simulation rows: (dt, the Hydro FMU's froude_krylov_every)
+ROWS = ((TP / 50, 1), (0.05, 1), (0.05, "auto"))
+
+
+def cosim_timing(slice_s: float = 600.0, rows=ROWS, slamming: bool = True,
+                 whole: bool = False) -> dict:
+    """The co-simulation slices (module docstring, 2); ``whole``: the last row over the
+    whole 3 hours (measured, not extrapolated)."""
+    from hydroelastic.coupling import froude_krylov_interval
     from hydroelastic.coupling import coupled_system
     from hydroelastic.native import for_run
     from hydroelastic.slamming import slamming_unit
@@ -164,43 +171,73 @@ def cosim_timing(slice_s: float = 600.0, dts=(TP / 50, 0.05), slamming: bool = T
         sp = still_water_start(p)
         extra = slamming_unit(p, slamming=slamming)
         build = time.perf_counter() - t0
-        for h in dts:
-            n = int(round(slice_s / h))
+        series = {}
+        for row, (h, every) in enumerate(rows):
+            span = DURATION if (whole and row == len(rows) - 1) else slice_s
+            n = int(round(span / h))
             ramp = 2 * TP
             hp = dict(wave_kind=1, Hs=HS, Tp=TP, gamma=GAMMA, seed=0, wave_duration=DURATION,
-                      wave_heading=math.pi, ramp_time=ramp)
+                      wave_heading=math.pi, ramp_time=ramp,
+                      froude_krylov_every=froude_krylov_interval(every))
             system = coupled_system(p.structure_fmu, p.hydro_fmu, step_size=h, stop_time=n * h,
                                     hydro_parameters=hp, structure_parameters=sp or None,
-                                    froude_krylov=True, record=["structure.M[1]", "hydro.eta"],
+                                    froude_krylov=True,
+                                    record=["structure.M[*]", "hydro.eta",
+                                            "hydro.fk_prediction_error"],
                                     name=f"{case.name}_bench", **extra)
             marks = []
 
             def clock(fraction, marks=marks):
                 marks.append((fraction, time.perf_counter(), time.process_time()))
 
-            t0 = time.perf_counter()
+            t0, cpu0 = time.perf_counter(), time.process_time()
             ds = _Master(for_run(system), progress=clock).run()
-            wall = time.perf_counter() - t0
+            wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
             after = [m for m in marks if m[0] >= WARM_UP]
             (f0, t_a, c_a), (f1, t_b, c_b) = after[0], after[-1]
             step = (t_b - t_a) / ((f1 - f0) * n)
             step_cpu = (c_b - c_a) / ((f1 - f0) * n)        # the FMUs run in this process
             setup = wall - step * n
             steps_3h = int(math.ceil(DURATION / h - 1e-9))
-            out.append(dict(dt=h, slice_s=n * h, n_steps=n, wall_s=wall, step_ms=1e3 * step,
+            M = np.array([ds[k].values for k in ds.data_vars if k.startswith("structure.M[")])
+            series[row] = (ds["time"].values, M)
+            out.append(dict(dt=h, froude_krylov_every=every,
+                            fk_prediction_error=float(
+                                ds["hydro.fk_prediction_error"].values[-1]),
+                            slice_s=n * h, n_steps=n, wall_s=wall, cpu_s=cpu,
+                            step_ms=1e3 * step,
                             step_cpu_ms=1e3 * step_cpu, setup_s=setup, steps_3h=steps_3h,
                             wall_3h_extrapolated_s=setup + step * steps_3h,
                             cpu_3h_extrapolated_s=setup + step_cpu * steps_3h,
                             eta_std=float(np.std(ds["hydro.eta"].values[n // 5:])),
                             slamming=bool(extra)))
+    # the predicted loads against the evaluated ones at the same dt, over the common span
+    # after the ramp: the VBM's std, max and min at every section
+    for row, r in enumerate(out):
+        ref = next((k for k, q in enumerate(out) if q["dt"] == r["dt"]
+                    and q["froude_krylov_every"] == 1), None)
+        if r["froude_krylov_every"] == 1 or ref is None:
+            continue
+        (t, M), (t0, M0) = series[row], series[ref]
+        m = min(t.size, t0.size)
+        keep = slice(int(np.searchsorted(t0[:m], 4 * TP)), m)
+        a, b = M0[:, keep], M[:, keep]
+        d = a - a.mean(axis=1, keepdims=True)
+        r["against_every_1"] = dict(
+            span_s=float(t0[m - 1] - t0[keep.start]),
+            std_ratio_minus_1=[float(x) for x in np.std(b, axis=1) / np.std(a, axis=1) - 1],
+            max_ratio_minus_1=[float(x) for x in b.max(axis=1) / a.max(axis=1) - 1],
+            min_ratio_minus_1=[float(x) for x in b.min(axis=1) / a.min(axis=1) - 1],
+            max_difference_over_range=[float(x) for x in
+                                       np.abs(b - a).max(axis=1) / np.abs(d).max(axis=1)])
     return dict(build_s=build, runs=out)
 
 
-def timing(quick: bool = False, slice_s: float = 600.0) -> dict:
+def timing(quick: bool = False, slice_s: float = 600.0, whole: bool = False) -> dict:
     res = dict(case=CASE, sea=dict(Hs=HS, Tp=TP, gamma=GAMMA, duration=DURATION),
                loadavg_start=list(os.getloadavg()), started=time.strftime("%Y-%m-%d %H:%M:%S"))
     res.update(loads_timing(n=20 if quick else 50, reps=3 if quick else 5))
-    res["cosim"] = cosim_timing(slice_s=120.0 if quick else slice_s)
+    res["cosim"] = cosim_timing(slice_s=120.0 if quick else slice_s, whole=whole)
     res["loadavg_end"] = list(os.getloadavg())
     return res
 
@@ -217,10 +254,19 @@ def table(res: dict) -> str:
     lines.append(f"3-hour JONSWAP Hs {res['sea']['Hs']} m Tp {res['sea']['Tp']} s, modal, "
                  f"nonlinear, slamming (build {res['cosim']['build_s']:.0f} s):")
     for r in res["cosim"]["runs"]:
-        lines.append(f"  dt {r['dt']:.3g} s: {r['step_ms']:.2f} ms per step (CPU "
+        lines.append(f"  dt {r['dt']:.3g} s, froude_krylov_every "
+                     f"{r['froude_krylov_every']} (prediction error "
+                     f"{r['fk_prediction_error']:.2%}): {r['step_ms']:.2f} ms per step (CPU "
                      f"{r['step_cpu_ms']:.2f} ms) over a {r['slice_s']:.0f} s slice -> 3 hours "
                      f"({r['steps_3h']} steps) {r['wall_3h_extrapolated_s']:.0f} s wall, "
-                     f"{r['cpu_3h_extrapolated_s']:.0f} s CPU, extrapolated")
+                     f"{r['cpu_3h_extrapolated_s']:.0f} s CPU, "
+                     + ("measured" if r["slice_s"] >= DURATION - 1 else "extrapolated"))
+        if "against_every_1" in r:
+            c = r["against_every_1"]
+            lines.append(f"    against every 1 over {c['span_s']:.0f} s, worst section: std "
+                         f"{max(c['std_ratio_minus_1'], key=abs):+.2%}, max "
+                         f"{max(c['max_ratio_minus_1'], key=abs):+.2%}, min "
+                         f"{max(c['min_ratio_minus_1'], key=abs):+.2%}")
     lines.append(f"load average {res['loadavg_start'][0]:.2f} (start) / "
                  f"{res['loadavg_end'][0]:.2f} (end)")
     return "\n".join(lines)
@@ -231,9 +277,12 @@ def main(argv=None) -> int:
                                  description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer steps, a 120 s slice")
     ap.add_argument("--slice", type=float, default=600.0, help="simulated seconds per slice")
+    ap.add_argument("--whole", action="store_true",
+                    help="run the last row (dt 0.05 s, froude_krylov_every auto) over the "
+                         "whole 3 hours")
     ap.add_argument("--out", default=None, help="write the results (JSON) there")
     args = ap.parse_args(argv)
-    res = timing(args.quick, args.slice)
+    res = timing(args.quick, args.slice, args.whole)
     if args.out:
         from orchestrator import files
         files.write_text(Path(args.out), json.dumps(res, indent=1))
