@@ -153,6 +153,7 @@ def test_irregular_sea_statistics_and_seeds(coupled_fmus):
     ("wave_frequency", 9.0, "outside the database range"),
     ("memory_time", 1.0e4, "exceeds the IRF length"),
     ("wave_kind", 7, "wave_kind = 7"),
+    ("froude_krylov_every", 4, "applies to the nonlinear loads only"),
 ])
 def test_hydro_bad_parameters(coupled_fmus, param, value, words):
     from fmpy.fmi1 import FMICallException

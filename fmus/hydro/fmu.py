@@ -89,6 +89,10 @@ class HydroSlave(HydroelasticSlave):
         nonlinear = int(self.froude_krylov) == 1
         if nonlinear:
             coefficients = self._diffraction_only(coefficients)
+        elif int(self.froude_krylov_every) != 1:
+            raise ModelError(f"parameter froude_krylov_every = {int(self.froude_krylov_every)}"
+                             " applies to the nonlinear loads only: set froude_krylov = 1 "
+                             "(or leave froude_krylov_every at 1)")
         radiation = RADIATION_MODELS[int(self.radiation_model)]
         try:
             wave = self._wave()
