@@ -115,7 +115,8 @@ def setup(case_name="paper_barge", dt=0.05, memory=120.0, lol=1.0):
                          f"<= {t_irf[-1]} s")
     n_mem = int(round(memory / dt))
     Wk = 0.5 * dt * (K_irf[1:n_mem + 1] + K_irf[:n_mem])
-    return dict(Mt=Mt, C=C, Kt=Kt, Mc=sla.cho_factor(Mt), LU=sla.lu_factor(Keff), w=w,
+    # LU, not Cholesky: Mt carries the BEM's A_inf, not exactly symmetric (the same M as Keff)
+    return dict(Mt=Mt, C=C, Kt=Kt, Mc=sla.lu_factor(Mt), LU=sla.lu_factor(Keff), w=w,
                 A_inf=A_inf, MF=MF, Md=Md, Ma=Ma, Mv=Mv, Xw=Xw, om=om_w,
                 ramp=3 * 2 * math.pi / om_w, Wk=Wk, dt=dt, nn=nn, nd=nd)
 
@@ -143,7 +144,7 @@ def run_plain_fe(n_steps, **kw):
         F_new = r * np.real(Xw * np.exp(-1j * om * t1)) - np.einsum("kij,kj->i", Wk, hist)
         F0, F1 = np.zeros(nd), np.zeros(nd)
         F0[w], F1[w] = F_prev, F_new
-        a = sla.cho_solve(Mc, F0 - C @ v - Kt @ d)           # consistent with the load
+        a = sla.lu_solve(Mc, F0 - C @ v - Kt @ d)            # consistent with the load
         rhs = (F1 + Mt @ (d / (al * dt * dt) + v / (al * dt) + (0.5 / al - 1) * a)
                + C @ (de / (al * dt) * d + (de / al - 1) * v + 0.5 * dt * (de / al - 2) * a))
         d1 = sla.lu_solve(LU, rhs)

@@ -39,8 +39,8 @@ def test_cosimulation_matches_frequency_domain(runs, structure, lol):
 #: extrapolation) as the project computed them before the packages were rearranged
 #: (commit 557c4c1): a move of code must not move a number
 PINNED_VBM = {("modal", 0.5): 131560838.1917778, ("modal", 1.0): 741810116.7761817,
-              ("modal", 2.0): 475839941.6447918, ("fem", 0.5): 132659650.11694784,
-              ("fem", 1.0): 742836367.5001142, ("fem", 2.0): 476307283.07208437}
+              ("modal", 2.0): 475839941.6447918, ("fem", 0.5): 132644327.87756641,
+              ("fem", 1.0): 742843879.6283294, ("fem", 2.0): 476308237.5304377}
 #: modal: to round-off; FE: the stations convolution is summed in 16-step blocks by one
 #: BLAS matrix product since the speed work (issue 12), which reorders the additions: the
 #: FE pins moved by 1.0e-12 and 7.5e-12 (relative); 1e-10 is still far below any change
@@ -49,6 +49,12 @@ PINNED_VBM = {("modal", 0.5): 131560838.1917778, ("modal", 1.0): 741810116.77618
 #: damping's internal moment, which the deformation method left out, moved the pins by
 #: -2.78e-3 (lambda/L 0.5), +1.08e-4 (1.0), +1.15e-5 (2.0); with zero damping the two
 #: methods agree to 1e-14 on this uniform beam (tests/test_section_loads.py)
+#: FE: the Newmark start acceleration solved with the same M_total (LU) as the effective
+#: stiffness (it took the Cholesky factor of the upper triangle of the not exactly
+#: symmetric M_total: 0.3 % asymmetry of the BEM's A_inf), stepped in wet-mode coordinates
+#: (docs/structure.md, "Newmark"): the pins moved by -1.16e-4, +1.01e-5, +2.0e-6; against
+#: the frequency domain (the same M_total) the VBM error went +9.0e-4 -> +7.9e-4,
+#: +3.41e-4 -> +3.52e-4, +5.92e-4 -> +5.94e-4 (the step's own error)
 PINNED_REL = {"modal": 1e-12, "fem": 1e-10}
 
 

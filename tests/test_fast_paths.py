@@ -4,8 +4,8 @@ Cores: the convolution's ring-buffer BLAS product (and its cached memory span) a
 the batched sum over the exact weights of every held interval; the state-space step in
 place; the one-time wave sum on cosines and sines against the complex exponential; the
 Duhamel step as one product; the modal and FE structures' fused outputs against
-``state_vectors`` + ``section_loads``; Newmark with the LAPACK solvers called directly
-against ``cho_solve`` / ``lu_solve``; the dot-product finiteness checks against
+``state_vectors`` + ``section_loads``; the FE model's Newmark matrix in wet-mode coordinates
+against eqs. 12-14 term by term on the nodal dofs; the dot-product finiteness checks against
 ``np.isfinite`` (their sum overflowing
 included).  Exchange: the FMUs' sliced get/set plans against the index path; the
 master's raw FMI calls (status handling) and the recorder-only outputs read on the
@@ -275,25 +275,33 @@ def test_modal_step_equals_the_projection_of_the_force(paper_case, shipped_datab
     assert _rel(st._p, st.psi.T @ (st.T.T @ F1)) <= 1e-13
 
 
-def test_newmark_with_direct_lapack_equals_the_scipy_wrappers(paper_case, shipped_databases):
+def test_fe_newmark_matrix_in_wet_modes_equals_eqs_12_14_on_the_nodal_dofs(
+        paper_case, shipped_databases):
+    """The FE model's step (one matrix, wet-mode coordinates) against eqs. 12-14 term by
+    term on the nodal dofs, scipy's LU solves of M_total and of the effective stiffness
+    (the same M_total in both: the BEM's A_inf is not exactly symmetric)."""
     st = _structures(paper_case, shipped_databases)["fem"]
-    nm = st.newmark
-    M, C, K, al, de, h = nm.M, nm.C, nm.K, nm.alpha, nm.delta, 0.05
-    Mc = sla.cho_factor(M)
+    M, C, K, T, h = st.M_total, st.C, st.K_total, st.T, 0.05
+    al, de = st.newmark.alpha, st.newmark.delta
+    assert np.max(np.abs(M - M.T)) > 1e-4 * np.max(np.abs(M))        # the case in point
+    Mlu = sla.lu_factor(M)
     LU = sla.lu_factor(M / (al * h * h) + de / (al * h) * C + K)
     rng = np.random.default_rng(7)
     d, v = np.zeros(M.shape[0]), np.zeros(M.shape[0])
+    F0 = np.zeros(st.n_dof)
+    st.set_force(F0)
     for _ in range(30):
-        F0, F1 = rng.normal(size=M.shape[0]) * 1e5, rng.normal(size=M.shape[0]) * 1e5
-        nm.step(F0, F1, h)
-        a0 = sla.cho_solve(Mc, F0 - C @ v - K @ d)
-        rhs = (F1 + M @ (d / (al * h * h) + v / (al * h) + (0.5 / al - 1) * a0)
+        F1 = rng.normal(size=st.n_dof) * 1e5
+        st.step(F0, h, F_end=F1)
+        a0 = sla.lu_solve(Mlu, T.T @ F0 - C @ v - K @ d)
+        rhs = (T.T @ F1 + M @ (d / (al * h * h) + v / (al * h) + (0.5 / al - 1) * a0)
                + C @ (de / (al * h) * d + (de / al - 1) * v + 0.5 * h * (de / al - 2) * a0))
         d1 = sla.lu_solve(LU, rhs)
         a1 = (d1 - d) / (al * h * h) - v / (al * h) - (0.5 / al - 1) * a0
         v = v + h * ((1 - de) * a0 + de * a1)
-        d = d1
-        assert _rel(nm.d, d) <= 1e-9 and _rel(nm.v, v) <= 1e-9 and _rel(nm.a, a1) <= 1e-9
+        d, F0 = d1, F1
+        q, qd, qdd = st.state_vectors()
+        assert _rel(q, d) <= 1e-9 and _rel(qd, v) <= 1e-9 and _rel(qdd, a1) <= 1e-9
     with pytest.raises(ValueError, match="not finite"):
         st.step(np.full(st.n_dof, np.nan), h)
 

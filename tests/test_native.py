@@ -185,38 +185,27 @@ def _system(coupled_fmus, structure, radiation, wave, n=N_STEPS, **kw):
                           hydro_parameters=hp, **kw)
 
 
-#: the FE model amplifies round-off: a one-ulp change of the Python FE run's wave
-#: amplitude changes its shear force by 1e-9 and its accelerations by 1e-7 of their
-#: maxima over these 2000 steps (measured; the high wet modes, omega h ~ 700, keep the
-#: Newmark rule's undamped (-1)^n acceleration); the native Newmark step is one matrix
-#: (the same operator, other round-off): measured 1.2e-7 relative on V[1], 2.2e-5 on a[1]
-FE_TOLERANCE = 1e-6
-FE_TOLERANCE_A = 1e-4
-
-
 @pytest.mark.parametrize("structure,radiation,wave", [
     ("modal", 0, 0), ("modal", 0, 1), ("modal", 1, 0), ("modal", 1, 1),
     ("fem", 0, 0), ("fem", 1, 1)])
 def test_native_equals_python_over_2000_coupled_steps(coupled_fmus, native_dir, structure,
                                                       radiation, wave):
+    """Every recorded signal within 1e-10 of its maximum, the accelerations included
+    (measured: modal 4.5e-11, the Python wave phase's rounding; FE 5e-13, both evaluators
+    stepping the one wet-mode Newmark matrix)."""
     from orchestrator.master import run
     from hydroelastic.native import native_system
     system = _system(coupled_fmus, structure, radiation, wave,
                      record=["structure.*", "hydro.F[*]", "hydro.eta", "hydro.F_rad[*]"])
     ref = run(system)
     nat = run(native_system(system, native_dir, ["linux64"]))
-    fem = structure == "fem"
-    worst, name = _rel(ref, nat, skip=("structure.a",) if fem else ())
+    worst, name = _rel(ref, nat)
+    acc = _rel(ref, nat, skip=[k.split("[")[0] for k in ref.data_vars
+                               if not k.startswith("structure.a[")])[0]
     print(f"\n{structure} radiation {radiation} wave {wave}: native vs Python max rel "
-          f"{worst:.3g} ({name})")
+          f"{worst:.3g} ({name}); accelerations {acc:.3g}")
     assert np.max(np.abs(ref["structure.M[6]"].values)) > 1e7       # a real response
-    assert worst <= (FE_TOLERANCE if fem else 1e-10)
-    if fem:
-        acc = max(float(np.max(np.abs(ref[k].values - nat[k].values))
-                        / np.max(np.abs(ref[k].values)))
-                  for k in ref.data_vars if k.startswith("structure.a["))
-        print(f"  accelerations: max rel {acc:.3g}")
-        assert acc <= FE_TOLERANCE_A
+    assert worst <= 1e-10
 
 
 # --- the FMI side ---------------------------------------------------------------------------

@@ -128,6 +128,34 @@ def test_newmark_average_acceleration_conserves_energy(paper_case):
     assert abs(energy() / e0 - 1) < 1e-6
 
 
+def test_fe_newmark_is_linear_to_round_off_over_2000_steps(paper_case, shipped_databases):
+    """A one-ulp change of the load changes the FE response by round-off only: 2000
+    steps of T/50 under a ramped harmonic line load, paper_barge with its stations A_inf,
+    every output within 1e-12 of its maximum (measured 1.5e-13; stepped on the nodal
+    dofs, the rigid motion in the near-null space of the free-free K, it was 1e-7 for the
+    accelerations, 9e-9 for V: docs/structure.md, "Newmark")."""
+    A_inf = np.asarray(shipped_databases["stations"]["added_mass_inf"].values, float)
+    st = structure_from_case(paper_case, "fem", added_mass_inf=A_inf)
+    omega = paper_case.wave_frequency(1.0)
+    h = 2 * math.pi / omega / 50
+    xi = (st.fe.x_nodes - st.fe.x_nodes[0]) / (st.fe.x_nodes[-1] - st.fe.x_nodes[0])
+    shape = (np.cos(2 * math.pi * xi + 0.7) + 0.5 * xi) * 1e6
+
+    def run(scale):
+        st.reset()
+        st.set_force(np.zeros(st.n_dof))
+        out = []
+        for n in range(1, 2001):
+            st.step(scale * shape * math.sin(omega * n * h) * min(n / 150, 1.0), h)
+            out.append(st.update_outputs().copy())
+        return np.array(out)
+
+    a, b = run(1.0), run(1.0 + 2.0 ** -52)
+    assert np.all(np.max(np.abs(a), axis=0) > 0)                     # every output moves
+    err = np.max(np.abs(a - b), axis=0) / np.max(np.abs(a), axis=0)
+    assert np.max(err) <= 1e-12, np.max(err)
+
+
 def test_modal_and_fe_wet_frequencies_agree(paper_case):
     md = structure_from_case(paper_case, "modal")
     fe = structure_from_case(paper_case, "fem")

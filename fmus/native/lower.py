@@ -9,10 +9,11 @@ a program of the generic runtime:
 - StructureModal: the exact Duhamel step ``S`` (2n, 4n) on [eta, eta', p_n, p_n+1]
   (:meth:`~fmus.structure.steppers.DuhamelStepper.matrix`), the load map ``PT`` and the
   fused output operators ``O``, ``OF`` and the constant (``ModalStructure._fused``);
-- StructureFEM: the Newmark step as one linear map [d, v, F_n, F_n+1] -> [d, v, a]
-  (eqs. 12-14), its columns taken from the model's own stepper
-  (:class:`~fmus.structure.steppers.NewmarkStepper`) on unit vectors, the consistent
-  start acceleration likewise, and the fused output operators (``FEStructure._fused``);
+- StructureFEM: the Newmark step, the one linear map [z, z', F_n, F_n+1] -> [z, z', z'']
+  in the wet-mode coordinates that the Python model steps with as well
+  (:meth:`~fmus.structure.steppers.NewmarkStepper.matrix`, eqs. 12-14), the consistent
+  start acceleration (the stepper's on unit loads), and the fused output operators
+  (``FEStructure._fused``);
 - Hydro: the wave components and the [Re; Im] excitation coefficients of the sum
   (:class:`~fmus.hydro.waves.ExcitationForce`), the IRF weights of the convolution
   (:meth:`~fmus.hydro.radiation.RadiationMemory._fast_weights`: one product, or the
@@ -71,7 +72,7 @@ def lower_structure(slave, h: float) -> tuple[Program, dict]:
         tmp = prog.reg("tmp", 3 * nd)
         Fcur = prog.reg("Fcur", core._F)
         F0, F1 = Z + 2 * nd, Z + 2 * nd + d
-        S = newmark_step_matrix(core, h)
+        S = nm.matrix(h)
         if not balance:
             A0, AF = consistent_acceleration_map(core)
             prog.gemv("init", AF, F, a)
@@ -96,7 +97,7 @@ def lower_structure(slave, h: float) -> tuple[Program, dict]:
 
     def outputs(sec):
         if fem:
-            _, _, _, Ox, OFf, _, cst = core._fused()
+            Ox, OFf, _, cst = core._fused()
             prog.gemv(sec, Ox[:, :2 * nd], Z, y)
             prog.gemv(sec, Ox[:, 2 * nd:], a, y, acc=True)
             prog.gemv(sec, OFf, Fcur, work)
@@ -147,36 +148,14 @@ def lower_structure(slave, h: float) -> tuple[Program, dict]:
     return prog, arrays
 
 
-def newmark_step_matrix(core, h: float) -> np.ndarray:
-    """S (3 nd, 2 nd + 2 nn): [d, v, a]_n+1 = S [d, v, F_n, F_n+1] of the FE model's Newmark
-    step (the start acceleration made consistent with F_n, as the step does), its columns
-    the model's own step of unit vectors (the model's state is restored after)."""
-    nm = core.newmark
-    saved = nm.get_state()
-    nd, nn = nm.d.size, core.fe.n_nodes
-    T = core.T
-    cols = []
-    zero_d = np.zeros(nd)
-    for c in range(2 * nd + 2 * nn):
-        e = np.zeros(2 * nd + 2 * nn)
-        e[c] = 1.0
-        nm.d, nm.v = e[:nd].copy(), e[nd:2 * nd].copy()
-        nm.a = np.zeros(nd)
-        F0 = T.T @ e[2 * nd:2 * nd + nn] if c >= 2 * nd else zero_d
-        F1 = T.T @ e[2 * nd + nn:] if c >= 2 * nd else zero_d
-        nm.step(F0, F1, h)
-        cols.append(np.concatenate([nm.d, nm.v, nm.a]))
-    nm.set_state(saved)
-    return np.array(cols).T
-
-
 def consistent_acceleration_map(core):
-    """(a0, A): the FE model's consistent acceleration a = a0 + A F for its present d, v and
-    a nodal load F (:meth:`~fmus.structure.steppers.NewmarkStepper.consistent_acceleration`
-    on unit loads)."""
-    nm, T = core.newmark, core.T
-    base = nm.consistent_acceleration(np.zeros(nm.d.size)).copy()
-    cols = [nm.consistent_acceleration(T.T @ e).copy() - base for e in np.eye(T.shape[0])]
+    """(a0, A): the FE model's consistent acceleration a = a0 + A F (wet-mode
+    coordinates) for its present state and a nodal load F
+    (:meth:`~fmus.structure.steppers.NewmarkStepper.consistent_acceleration` on unit
+    loads)."""
+    nm, nn = core.newmark, core.T.shape[0]
+    base = nm.consistent_acceleration(np.zeros(nn))
+    cols = [nm.consistent_acceleration(e) - base for e in np.eye(nn)]
     return base, np.array(cols).T
 
 

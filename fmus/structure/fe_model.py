@@ -1,6 +1,8 @@
 """The finite-element ("TD") structural model behind the StructureFEM FMU.
 
-:class:`FEStructure`: q = Hermite nodal dofs, Newmark stepping (eqs. 12-14),
+:class:`FEStructure`: q = Hermite nodal dofs, Newmark stepping (eqs. 12-14) in the
+coordinates of the wet modes (q = Psi z: the same rule, well conditioned; see
+:meth:`FEStructure.__init__`),
 Rayleigh-type damping C = a0 M_el + a1 K acting on the elastic motion only
 (M_el is M without its rigid-body part, so heave and pitch get no
 structural damping, as in the modal model), with a0, a1 chosen so that the
@@ -93,8 +95,19 @@ class FEStructure(StructureModel):
                      "coefficient; non-negative fit a0 = %.4g 1/s, a1 = %.4g s: ratios %s",
                      [int(j) + 1 for j in elastic], self.a0, self.a1,
                      np.round(self.wet_zeta[elastic], 5).tolist())
-        self.newmark = NewmarkStepper(self.M_total, self.C, self.K_total, newmark_alpha,
-                                      newmark_delta)
+        # The Newmark rule in the wet-mode coordinates z (q = psi z; psi: eigenvectors of
+        # (K_total, M_total), cond(psi) ~ sqrt(cond(M)) ~ 6 for paper_barge): the same
+        # discrete equations, another rounding.  On the nodal dofs the rigid-body motion
+        # lies in the near-null space of the free-free K (entries 1e13 N/m; K d of a 1 m
+        # heave is round-off of that size) and the step's acceleration rows sum terms
+        # 1e8 times the acceleration: the round-off of every step (cond(Keff) 1.8e5)
+        # feeds the undamped high wet modes (omega h up to 3000).  In z the matrices are
+        # near-diagonal and each mode is stepped to its own relative precision.
+        self.psi = psi
+        self._psi_inv = np.linalg.inv(psi)
+        self.newmark = NewmarkStepper(psi.T @ self.M_total @ psi, psi.T @ self.C @ psi,
+                                      psi.T @ self.K_total @ psi, newmark_alpha,
+                                      newmark_delta, load=psi.T @ self.T.T)
         self._F = np.zeros(fe.n_nodes)
         self.n_modal = int(n_modal)
         self._dry = None
@@ -172,10 +185,11 @@ class FEStructure(StructureModel):
         self._F = np.zeros(self.fe.n_nodes)
 
     def _fused(self):
-        """The w-dofs (T^T F is a scatter), two work vectors (n_dof) and the outputs'
-        operators, built once (and after set_sections): y = [v, w, a, M, V, q] =
-        O_x [d, v, a] + O_F F, the gathers T x, the section loads of
-        :meth:`section_loads` with F_all = F - A_inf T a, and the dry-mode projection."""
+        """The outputs' operators, built once (and after set_sections): y = [v, w, a, M,
+        V, q] = O_x [z, z', z''] + O_F F on the stepper's wet-mode state, O_x the nodal
+        operators (the gathers T x, the section loads of :meth:`section_loads` with
+        F_all = F - A_inf T a, the dry-mode projection) times psi; a work vector and
+        the outputs' constant."""
         if getattr(self, "_ops", None) is None:
             nd, nn, ns = self.fe.n_dof, self.fe.n_nodes, self.x_sections.size
             proj = self._dry_modes()[1]
@@ -195,13 +209,14 @@ class FEStructure(StructureModel):
                 Ox[sec, 2 * nd:] = Ma - MF @ Ainf_T
                 OF[sec] = MF
             Ox[3 * nn + 2 * ns:, :nd] = proj
+            for k in range(3):                          # on the wet-mode state
+                Ox[:, k * nd:(k + 1) * nd] = Ox[:, k * nd:(k + 1) * nd] @ self.psi
             const = None
             if self.weight_offset is not None:
                 const = np.zeros(Ox.shape[0])
                 const[3 * nn:3 * nn + ns], const[3 * nn + ns:3 * nn + 2 * ns] = \
                     self.weight_offset
-            self._ops = (w_dofs, np.zeros(nd), np.zeros(nd), Ox, OF, np.zeros(Ox.shape[0]),
-                         const)
+            self._ops = (Ox, OF, np.zeros(Ox.shape[0]), const)
             self._output_buffer([("v", nn), ("w", nn), ("a", nn), ("M", ns), ("V", ns),
                                  ("q", nq)])
         return self._ops
@@ -212,30 +227,30 @@ class FEStructure(StructureModel):
 
     def advance(self, F, h, F_end=None):
         """:meth:`step` without the input checks (F, F_end: float (n_dof,) arrays)."""
-        w_dofs, F0q, F1q = self._fused()[:3]
         F1 = F if F_end is None else F_end
-        F0q[w_dofs] = F                     # T^T F: the forces on the w-dofs
-        F1q[w_dofs] = F1
-        self.newmark.step(F0q, F1q, h)
+        self.newmark.step(F, F1, h)
         self._F[:] = F1
 
     def set_force(self, F):
         self._F = self.check_force(F).copy()
-        self.newmark.a = self.newmark.consistent_acceleration(self.T.T @ self._F)
+        self.newmark.a = self.newmark.consistent_acceleration(self._F)
 
     def set_initial(self, d0, v0=None):
-        self.newmark.d = np.asarray(d0, dtype=float).copy()
-        self.newmark.v = np.zeros_like(self.newmark.d) if v0 is None else np.asarray(v0).copy()
-        self.newmark.a = self.newmark.consistent_acceleration(self.T.T @ self._F)
+        """Start from the nodal displacements d0 and velocities v0 (default 0)."""
+        nm = self.newmark
+        nm.d = self._psi_inv @ np.asarray(d0, dtype=float)
+        nm.v = 0.0 if v0 is None else self._psi_inv @ np.asarray(v0, dtype=float)
+        nm.a = nm.consistent_acceleration(self._F)
 
     def state_vectors(self):
+        """(d, v, a) on the nodal dofs (new arrays)."""
         nm = self.newmark
-        return nm.d, nm.v, nm.a
+        return self.psi @ nm.d, self.psi @ nm.v, self.psi @ nm.a
 
     def update_outputs(self) -> np.ndarray:
         """v, w, a, M, V, q now into ``y`` (``views``): the fused operators of
-        :meth:`_fused` on the state [d, v, a] and the load (two products)."""
-        _, _, _, Ox, OF, work, const = self._fused()
+        :meth:`_fused` on the wet-mode state [z, z', z''] and the load (two products)."""
+        Ox, OF, work, const = self._fused()
         np.dot(Ox, self.newmark._x, out=self.y)
         self.y += np.dot(OF, self._F, out=work)
         if const is not None:
@@ -258,7 +273,7 @@ class FEStructure(StructureModel):
 
     def modal_amplitudes(self):
         """Projection of the deflection on the dry modes (heave, pitch, elastic), M-orthogonal."""
-        return self._dry_modes()[1] @ self.newmark.d
+        return self._dry_modes()[1] @ self.state_vectors()[0]
 
     def set_initial_modal(self, q0, qd0=None):
         """Start from dry-mode amplitudes q0 (heave, pitch, elastic...; same normalisation
@@ -287,8 +302,8 @@ class FEStructure(StructureModel):
     def balance_force(self) -> np.ndarray:
         """The nodal load that holds the present deflections in static balance: the
         rotations condensed first (:meth:`set_initial_deflection`), then F = (K d)_w."""
-        self.set_initial_deflection(self.T @ self.newmark.d)
-        return self.K_total[np.asarray(self.fe.w_dofs)] @ self.newmark.d
+        self.set_initial_deflection(self.T @ self.state_vectors()[0])
+        return self.K_total[np.asarray(self.fe.w_dofs)] @ self.state_vectors()[0]
 
     def get_state(self):
         return (self.newmark.get_state(), self._F.copy())

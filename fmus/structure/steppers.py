@@ -8,8 +8,8 @@ linear load (Van Loan), which is the same recurrence to machine precision
 and stays valid for w = 0 (an unrestrained rigid mode) and any damping.
 
 Newmark: average acceleration (alpha = 1/4, delta = 1/2) by default, in the
-paper's displacement form (eq. 12) with the effective stiffness factorised
-once per step size.
+paper's displacement form (eq. 12), one step one matrix (built once per step
+size from the factorised mass and effective stiffness).
 """
 from __future__ import annotations
 
@@ -137,7 +137,17 @@ class DuhamelStepper:
 
 
 class NewmarkStepper:
-    """Newmark-beta integration of M a + C v + K d = F (paper eqs. 12-14).
+    """Newmark-beta integration of M a + C v + K d = L f (paper eqs. 12-14).
+
+    One step is one linear map (:meth:`matrix`), [d, v, a]_n+1 = S [d, v, f_n, f_n+1],
+    with the start acceleration made consistent with f_n first (a_n = M^-1 (L f_n -
+    C v_n - K d_n)), so a load that jumps at a communication point (zero-order hold) is
+    integrated without lag.  S comes from eqs. 12-14 as matrix algebra, M and the
+    effective stiffness M / (alpha h^2) + delta / (alpha h) C + K factorised by LU
+    (the same M in both: a mass matrix that is not exactly symmetric, e.g. the added
+    mass of a BEM, is used as given).  The stepper works in whatever coordinates its
+    matrices are written in: :class:`~.fe_model.FEStructure` gives it the wet-mode
+    coordinates, where the step is well conditioned (docs/structure.md, "Newmark").
 
     Parameters
     ----------
@@ -145,9 +155,12 @@ class NewmarkStepper:
     alpha, delta : float
         Newmark parameters (1/4, 1/2: average acceleration, unconditionally
         stable, no numerical damping).
+    load : (n, m) array, optional
+        L: the generalised forces of the step's load vectors f (default: the identity,
+        f the forces on the n coordinates).
     """
 
-    def __init__(self, M, C, K, alpha=0.25, delta=0.5):
+    def __init__(self, M, C, K, alpha=0.25, delta=0.5, load=None):
         if not (alpha > 0 and np.isfinite(alpha)):
             raise ValueError(f"newmark_alpha = {alpha} must be > 0 (0.25: average acceleration)")
         if not (delta >= 0.5 and np.isfinite(delta)):
@@ -158,13 +171,12 @@ class NewmarkStepper:
         self.M, self.C, self.K = M, C, K
         self.alpha, self.delta = float(alpha), float(delta)
         n = M.shape[0]
+        self.load = np.eye(n) if load is None else np.asarray(load, dtype=float)
+        m = self.load.shape[1]
         self._x = np.zeros(3 * n)            # the state [d, v, a]; d, v, a are views
-        self._M_lu = sla.cho_factor(M)
-        self._cache = {}
-        # the LAPACK solvers behind cho_solve / lu_solve, called directly (same results,
-        # without the wrappers' per-call checks)
-        self._potrs, self._getrs = sla.get_lapack_funcs(("potrs", "getrs"), (M,))
-        self._b = [np.zeros(n) for _ in range(6)]               # work vectors of a step
+        self._u = np.zeros(2 * n + 2 * m)    # a step's input [d, v, f_n, f_n+1]
+        self._M_lu = sla.lu_factor(M)
+        self._mats = {}
 
     @property
     def d(self):
@@ -192,68 +204,51 @@ class NewmarkStepper:
     def a(self, value):
         self._x[2 * (self._x.size // 3):] = value
 
-    def _effective(self, h):
-        key = round(h, 12)
-        if key not in self._cache:
-            if len(self._cache) > 8:
-                self._cache.clear()
-            al, de = self.alpha, self.delta
-            Keff = self.M / (al * h * h) + de / (al * h) * self.C + self.K
-            self._cache[key] = sla.lu_factor(Keff)
-        return self._cache[key]
+    def matrix(self, h):
+        """S (3n, 2n + 2m) with [d, v, a]_n+1 = S [d, v, f_n, f_n+1] (cached per step):
+        eqs. 12-14 with the consistent start acceleration, each block a matrix,
 
-    def consistent_acceleration(self, F, out=None):
-        """a = M^-1 (F - C v - K d): the acceleration that goes with load F now."""
-        t = self._b[5]
-        r = np.dot(self.C, self.v, out=t)
-        r = np.subtract(F, r, out=np.empty_like(t) if out is None else out)
-        r -= np.dot(self.K, self.d, out=t)
-        c, lower = self._M_lu
-        x, info = self._potrs(c, r, lower=lower, overwrite_b=True)
-        if info != 0:
-            raise ValueError(f"illegal value in {-info}th argument of internal potrs")
-        return x
-
-    def step(self, F0, F1, h):
-        """Advance one step; the load goes linearly from F0 (start) to F1 (end).
-
-        The start acceleration is made consistent with F0 first, so a load
-        that jumps at a communication point (zero-order hold) is integrated
-        without lag.  (The arithmetic of eqs. 12-14 term by term, into work vectors,
-        with the LAPACK solves behind ``cho_solve`` / ``lu_solve`` called directly.)
+            a_n = M^-1 (L f_n - C v_n - K d_n),
+            d_n+1 = Keff^-1 (L f_n+1 + M (d_n / (al h^2) + v_n / (al h) + (1/(2 al) - 1) a_n)
+                             + C (de/(al h) d_n + (de/al - 1) v_n + h/2 (de/al - 2) a_n)),
+            a_n+1 = (d_n+1 - d_n) / (al h^2) - v_n / (al h) - (1/(2 al) - 1) a_n,
+            v_n+1 = v_n + h ((1 - de) a_n + de a_n+1).
         """
-        al, de = self.alpha, self.delta
-        n = self._x.size // 3
-        x = self._x
-        d0, v0, a0 = x[:n], x[n:2 * n], x[2 * n:]
-        b1, b2, b3, b4, t, _ = self._b
-        a0[:] = self.consistent_acceleration(F0, out=b4)
-        # rhs = F1 + M (d0 / (al h^2) + v0 / (al h) + (0.5 / al - 1) a0)
-        #          + C (de / (al h) d0 + (de / al - 1) v0 + 0.5 h (de / al - 2) a0)
-        np.divide(d0, al * h * h, out=b1)
-        b1 += np.divide(v0, al * h, out=t)
-        b1 += np.multiply(a0, 0.5 / al - 1, out=t)
-        np.multiply(d0, de / (al * h), out=b2)
-        b2 += np.multiply(v0, de / al - 1, out=t)
-        b2 += np.multiply(a0, 0.5 * h * (de / al - 2), out=t)
-        rhs = np.add(F1, np.dot(self.M, b1, out=b3), out=b4)
-        rhs += np.dot(self.C, b2, out=t)
-        lu, piv = self._effective(h)
-        d1, info = self._getrs(lu, piv, rhs, trans=0, overwrite_b=True)
-        if info != 0:
-            raise ValueError(f"illegal value in {-info}th argument of internal getrs")
-        # a1 = (d1 - d0) / (al h^2) - v0 / (al h) - (0.5 / al - 1) a0
-        a1 = np.subtract(d1, d0, out=b1)
-        a1 /= al * h * h
-        a1 -= np.divide(v0, al * h, out=t)
-        a1 -= np.multiply(a0, 0.5 / al - 1, out=t)
-        # v1 = v0 + h ((1 - de) a0 + de a1)
-        np.multiply(a0, 1 - de, out=t)
-        t += np.multiply(a1, de, out=b2)
-        t *= h
-        v0 += t
-        d0[:] = d1
-        a0[:] = a1
+        S = self._mats.get(h)
+        if S is None:
+            al, de = self.alpha, self.delta
+            M, C, K, L = self.M, self.C, self.K, self.load
+            n, m = L.shape
+            cols = 2 * n + 2 * m
+            Dd, Vv = np.eye(n, cols), np.eye(n, cols, n)           # d_n, v_n
+            A0 = np.zeros((n, cols))
+            A0[:, :n], A0[:, n:2 * n], A0[:, 2 * n:2 * n + m] = -K, -C, L
+            A0 = sla.lu_solve(self._M_lu, A0)
+            b1 = Dd / (al * h * h) + Vv / (al * h) + (0.5 / al - 1) * A0
+            b2 = de / (al * h) * Dd + (de / al - 1) * Vv + 0.5 * h * (de / al - 2) * A0
+            rhs = M @ b1 + C @ b2
+            rhs[:, 2 * n + m:] += L
+            D1 = sla.lu_solve(sla.lu_factor(M / (al * h * h) + de / (al * h) * C + K), rhs)
+            A1 = (D1 - Dd) / (al * h * h) - Vv / (al * h) - (0.5 / al - 1) * A0
+            S = np.vstack([D1, Vv + h * ((1 - de) * A0 + de * A1), A1])
+            if len(self._mats) > 8:
+                self._mats.clear()
+            self._mats[h] = S
+        return S
+
+    def consistent_acceleration(self, f):
+        """a = M^-1 (L f - C v - K d): the acceleration that goes with load f now."""
+        return sla.lu_solve(self._M_lu, self.load @ f - self.C @ self.v - self.K @ self.d)
+
+    def step(self, f0, f1, h):
+        """Advance one step; the load goes linearly from f0 (start) to f1 (end): one
+        product with :meth:`matrix`, into the state."""
+        n2, m = 2 * (self._x.size // 3), self.load.shape[1]
+        u = self._u
+        u[:n2] = self._x[:n2]
+        u[n2:n2 + m] = f0
+        u[n2 + m:] = f1
+        np.dot(self.matrix(h), u, out=self._x)
 
     def get_state(self):
         return (self.d.copy(), self.v.copy(), self.a.copy())
