@@ -144,16 +144,27 @@ def runtime_files() -> list[Path]:
                   and p.relative_to(PKG_DIR).parts[0] not in NOT_RUNTIME_DIRS)
 
 
+_CODE_HASH: dict = {}      # per process: the runtime files' (name, size, mtime) -> hash
+
+
 def code_hash() -> str:
-    """Hash of the runtime's sources (:func:`runtime_files`) and the pythonfmu version."""
+    """Hash of the runtime's sources (:func:`runtime_files`) and the pythonfmu version
+    (computed again only when a source's size or time changed: a sweep asks per point)."""
     import pythonfmu
-    h = hashlib.sha256(pythonfmu.__version__.encode())
-    h.update(_SCRIPT.encode())
-    h.update(requirements_text().encode())
-    for rel in runtime_files():
-        h.update(rel.as_posix().encode())
-        h.update((PKG_DIR / rel).read_bytes())
-    return h.hexdigest()[:10]
+    files = _CODE_HASH.get("files")
+    if files is None:
+        files = _CODE_HASH["files"] = runtime_files()
+    stamp = tuple((rel, st.st_size, st.st_mtime_ns) for rel in files
+                  for st in [(PKG_DIR / rel).stat()])
+    if stamp not in _CODE_HASH:
+        h = hashlib.sha256(pythonfmu.__version__.encode())
+        h.update(_SCRIPT.encode())
+        h.update(requirements_text().encode())
+        for rel in files:
+            h.update(rel.as_posix().encode())
+            h.update((PKG_DIR / rel).read_bytes())
+        _CODE_HASH[stamp] = h.hexdigest()[:10]
+    return _CODE_HASH[stamp]
 
 
 def _vendor(stage: Path, name: str) -> Path:

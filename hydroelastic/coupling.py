@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from fmpy import read_model_description
+from orchestrator.hosting import model_description
 
 from orchestrator.system import Component, Scheme, System, connect_arrays
 
@@ -37,7 +37,7 @@ WAVE_PARAMETERS = ("wave_kind", "wave_amplitude", "wave_frequency", "wave_headin
 
 def array_size(fmu_path, name: str) -> int:
     """Number of ``name[i]`` variables of an FMU."""
-    md = read_model_description(str(fmu_path))
+    md = model_description(fmu_path)
     return sum(1 for v in md.modelVariables if v.name.startswith(name + "["))
 
 
@@ -146,7 +146,7 @@ def coupled_system(structure_fmu, hydro_fmu, *, step_size: float, stop_time: flo
         if n_s != n:
             raise ValueError(f"slamming FMU {slamming_fmu} has {n_s} interface dofs, the "
                              f"structure FMU {structure_fmu} {n}: built for different bases")
-        names = {v.name for v in read_model_description(str(slamming_fmu)).modelVariables}
+        names = {v.name for v in model_description(slamming_fmu).modelVariables}
         slp = {k: v for k, v in hp.items() if k in WAVE_PARAMETERS and k in names}
         slp.update(slamming_parameters or {})
         components.append(Component("slamming", slamming_fmu, slp, input_mode="mean"))

@@ -93,22 +93,32 @@ def _check(t, y, omega):
     return t, y, float(omega)
 
 
-def _fit_window(t, y, omega, t_start, t_end, n_periods) -> HarmonicFit:
+def _window(t, omega, t_start, t_end):
+    """The samples of ``[t_start, t_end]`` and the basis [1, cos wt, sin wt] on them."""
     period = 2.0 * math.pi / omega
     eps = 1e-9 * period
     sel = (t >= t_start - eps) & (t <= t_end + eps)
-    ts, ys = t[sel], y[sel]
+    ts = t[sel]
     if ts.size < 3:
         raise ValueError(f"only {ts.size} samples in the fit window [{t_start:.6g}, {t_end:.6g}]"
                          f"; sample more densely (need >= 3)")
     wt = omega * ts
-    basis = np.column_stack([np.ones_like(ts), np.cos(wt), np.sin(wt)])
+    return sel, np.column_stack([np.ones_like(ts), np.cos(wt), np.sin(wt)])
+
+
+def _fit_in(window, y, t_start, t_end, n_periods) -> HarmonicFit:
+    sel, basis = window
+    ys = y[sel]
     coef, *_ = np.linalg.lstsq(basis, ys, rcond=None)
     c, a, b = (float(v) for v in coef)
     resid = ys - basis @ coef
     return HarmonicFit(amplitude=math.hypot(a, b), phase=math.atan2(-b, a), mean=c,
                        rms_residual=float(np.sqrt(np.mean(resid ** 2))), n_periods=n_periods,
-                       t_start=float(t_start), t_end=float(t_end), n_samples=int(ts.size))
+                       t_start=float(t_start), t_end=float(t_end), n_samples=int(basis.shape[0]))
+
+
+def _fit_window(t, y, omega, t_start, t_end, n_periods) -> HarmonicFit:
+    return _fit_in(_window(t, omega, t_start, t_end), y, t_start, t_end, n_periods)
 
 
 def harmonic_fit(t, y, omega, n_periods=None) -> HarmonicFit:
@@ -179,6 +189,18 @@ def steady_amplitude(t, y, omega, window_periods=4, rtol=1e-3) -> SteadyAmplitud
         The record is shorter than two windows, or bad input.
     """
     t, y, omega = _check(t, y, omega)
+    return steady_amplitudes(t, y[:, None], omega, window_periods, rtol)[0]
+
+
+def steady_amplitudes(t, Y, omega, window_periods=4, rtol=1e-3) -> list:
+    """:func:`steady_amplitude` of each column of ``Y`` (n_t, n) on the same ``t``: the
+    windows and their bases made once (the same numbers as column by column)."""
+    Y = np.asarray(Y, dtype=float)
+    if Y.ndim != 2:
+        raise ValueError(f"Y must be a 2-D array (n_t, n); got shape {Y.shape}")
+    t, _, omega = _check(t, Y[:, 0] if Y.shape[1] else np.zeros(np.shape(t)), omega)
+    if not np.all(np.isfinite(Y)):
+        raise ValueError("t and y must be finite")
     if isinstance(window_periods, bool) or not isinstance(window_periods, (int, np.integer)) \
             or window_periods < 1:
         raise ValueError(f"window_periods = {window_periods!r} must be an integer >= 1")
@@ -194,12 +216,20 @@ def steady_amplitude(t, y, omega, window_periods=4, rtol=1e-3) -> SteadyAmplitud
             "run longer or use fewer window_periods")
     t_end = float(t[-1])
     w = window_periods * period
-    last = _fit_window(t, y, omega, t_end - w, t_end, int(window_periods))
-    previous = _fit_window(t, y, omega, t_end - 2 * w, t_end - w, int(window_periods))
-    rel = abs(last.amplitude - previous.amplitude) / max(last.amplitude, np.finfo(float).tiny)
-    settled = bool(rel <= rtol)
-    if not settled:
-        LOG.debug("amplitude not settled: %.6g vs %.6g (rel. diff %.3e > %.3e)",
-                  last.amplitude, previous.amplitude, rel, rtol)
-    return SteadyAmplitude(amplitude=last.amplitude, settled=settled, rel_diff=float(rel),
-                           last=last, previous=previous)
+    n = int(window_periods)
+    windows = ((t_end - w, t_end), (t_end - 2 * w, t_end - w))
+    last_w, prev_w = (_window(t, omega, a, b) for a, b in windows)
+    out = []
+    for j in range(Y.shape[1]):
+        y = Y[:, j]
+        last = _fit_in(last_w, y, *windows[0], n)
+        previous = _fit_in(prev_w, y, *windows[1], n)
+        rel = abs(last.amplitude - previous.amplitude) / max(last.amplitude,
+                                                             np.finfo(float).tiny)
+        settled = bool(rel <= rtol)
+        if not settled:
+            LOG.debug("amplitude not settled: %.6g vs %.6g (rel. diff %.3e > %.3e)",
+                      last.amplitude, previous.amplitude, rel, rtol)
+        out.append(SteadyAmplitude(amplitude=last.amplitude, settled=settled,
+                                   rel_diff=float(rel), last=last, previous=previous))
+    return out

@@ -15,11 +15,13 @@ vendored package).  Two remedies, used by :mod:`orchestrator.cosim` and
 
 The one registry of unpacked folders (:func:`unpacked`, :func:`release_unpacked`) is
 also the master's (:mod:`orchestrator.units`): an FMU is unpacked once per process and
-version of its file, whoever hosts it.
+version of its file, whoever hosts it; likewise its model description is parsed once
+per process and version (:func:`model_description`: a sweep's points share their FMUs).
 """
 from __future__ import annotations
 
 import atexit
+import collections
 import logging
 import os
 import re
@@ -68,6 +70,35 @@ def forget_fmu_modules(before) -> None:
 
 
 # --------------------------------------------------------------------------
+# parsed model descriptions, reused within a process
+# --------------------------------------------------------------------------
+_DESCRIPTIONS: collections.OrderedDict = collections.OrderedDict()
+_DESCRIPTIONS_MAX = 64       # the FMU files of a few sweep points (~0.3 MB each)
+
+
+def _version(path: Path):
+    st = path.stat()
+    return (str(path.resolve()), st.st_size, st.st_mtime_ns)
+
+
+def model_description(path):
+    """``fmpy.read_model_description`` of the FMU at ``path``, parsed once per process and
+    version of the file (size, mtime) and shared: read it, never change it."""
+    key = _version(Path(path))
+    with _UNPACKED_LOCK:
+        md = _DESCRIPTIONS.get(key)
+        if md is not None:
+            _DESCRIPTIONS.move_to_end(key)
+            return md
+    md = fmpy.read_model_description(str(path))
+    with _UNPACKED_LOCK:
+        _DESCRIPTIONS[key] = md
+        while len(_DESCRIPTIONS) > _DESCRIPTIONS_MAX:
+            _DESCRIPTIONS.popitem(last=False)
+    return md
+
+
+# --------------------------------------------------------------------------
 # unpacked FMUs, reused within a process
 # --------------------------------------------------------------------------
 _UNPACKED: dict = {}      # (path, size, mtime) -> [folder, instances using it, owner pid]
@@ -80,8 +111,7 @@ def unpacked(path: Path) -> str:
     :func:`release_unpacked`.  A sweep's worker unpacks each FMU once for all its
     points (a forked worker uses its parent's folders).  A process removes the folders
     it unpacked when it exits (also a multiprocessing worker)."""
-    st = path.stat()
-    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    key = _version(path)
     with _UNPACKED_LOCK:
         entry = _UNPACKED.get(key)
         if entry is not None and not Path(entry[0]).is_dir():

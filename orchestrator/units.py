@@ -36,7 +36,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
 
 from fmpy.fmi1 import FMICallException
 
-from .hosting import release_unpacked, unpacked
+from .hosting import model_description, release_unpacked, unpacked
 from .system import SystemDescriptionError
 
 # the messages of a run go to the master's logger, whichever module sends them
@@ -82,7 +82,7 @@ def load_unit(comp, kind: str) -> "_Unit":
         raise SystemDescriptionError(
             f"component {comp.name!r}: fmu_path = {str(comp.fmu_path)!r} does not exist")
     try:
-        md = fmpy.read_model_description(str(path))
+        md = model_description(path)
     except Exception as exc:
         raise SystemDescriptionError(
             f"component {comp.name!r}: cannot read the model description of "

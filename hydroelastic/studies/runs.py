@@ -23,7 +23,7 @@ from ..results import deflection_points, run_dataset, section_tag, write_run
 from ..schemes import scheme as named_scheme, scheme_name
 from .checks import check_run
 from .prepare import prepare
-from orchestrator.fit import steady_amplitude
+from orchestrator.fit import steady_amplitude, steady_amplitudes as _steady_columns
 from ..native import for_run
 from orchestrator.master import MasterError, run as run_master
 from orchestrator.system import Scheme
@@ -69,8 +69,9 @@ def _fit(t, y, omega):
 
 def _fits(t, Y, omega):
     """Amplitudes, phases (deg) and settle flags of the columns of Y (n_t, n)."""
-    a, p, ok = zip(*(_fit(t, Y[:, j], omega) for j in range(Y.shape[1])))
-    return np.array(a), np.array(p), all(ok)
+    fits = _steady_columns(t, Y, omega)
+    return (np.array([s.amplitude for s in fits]),
+            np.array([math.degrees(s.last.phase) for s in fits]), all(s.settled for s in fits))
 
 
 def with_froude_krylov(case, froude_krylov: str | None):
