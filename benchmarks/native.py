@@ -12,7 +12,8 @@
 * **co-simulation / plain numpy script**: the project's master running the native FMUs
   (defaults, and ``record_every = 10``) against ``benchmarks.plain`` (modal) and
   ``benchmarks.plain_fe`` (FE), steps per second; the master's share (the co-simulation
-  step minus the two FMU steps) is reported;
+  step minus the two FMU steps) is reported, with the compiled loop
+  (:mod:`orchestrator.fastloop`, the default for native FMUs) and with the Python loop;
 * the **28-point RAO sweep** of both structures with ``--fmus native`` (first run: the
   native FMUs built; second run: from the cache), and one **3-hour JONSWAP sea state**
   (modal, default dt), wall and CPU seconds;
@@ -101,13 +102,16 @@ def fmu_step(fmu: Path, tmp: Path, n_steps: int = 20000) -> dict:
                 rss_after_steps_mb=(r["rss_kb_after_steps"] - r["rss_kb_before"]) / 1e3)
 
 
-def cosim(system, n_steps: int) -> dict:
+def cosim(system, n_steps: int, loop=None) -> dict:
+    """Steps per second of the master on ``system`` (``loop``: orchestrator.fastloop's
+    choice, default auto: the compiled loop for native FMUs)."""
     from orchestrator.master import _Master
     clock = _Clock(n_steps)
     t0 = time.perf_counter()
-    ds = _Master(system, progress=clock).run()
+    m = _Master(system, progress=clock, loop=loop)
+    ds = m.run()
     return dict(steps_per_s=1.0 / clock.step_seconds(), wall_s=time.perf_counter() - t0,
-                record_every=system.record_every), ds
+                record_every=system.record_every, loop=m.loop_used), ds
 
 
 def configuration(structure: str, radiation: str, n_steps: int, reps: int, tmp: Path) -> dict:
@@ -118,19 +122,23 @@ def configuration(structure: str, radiation: str, n_steps: int, reps: int, tmp: 
     system, nat = _systems(structure, radiation, n_steps, tmp / "fmus")
     fast = _systems(structure, radiation, n_steps, tmp / "fmus", record_every=10)[1]
     units = {c.name: fmu_step(Path(c.fmu_path), tmp) for c in nat.components}
-    plains, cos, fasts = [], [], []
+    plains, cos, fasts, pys = [], [], [], []
     for _ in range(reps):
         sec, _M = plain_fn(n_steps, dt=DT, memory=MEMORY, lol=LOL)
         plains.append(n_steps / sec)
-        cos.append(cosim(nat, n_steps)[0]["steps_per_s"])
+        c = cosim(nat, n_steps)[0]
+        loop = c["loop"]
+        cos.append(c["steps_per_s"])
         fasts.append(cosim(fast, n_steps)[0]["steps_per_s"])
-    plain, co, fa = (float(np.median(x)) for x in (plains, cos, fasts))
+        pys.append(cosim(nat, n_steps, loop="python")[0]["steps_per_s"])
+    plain, co, fa, py = (float(np.median(x)) for x in (plains, cos, fasts, pys))
     fmu_us = sum(u["us_per_step"] for u in units.values())
     return dict(structure=structure, radiation=radiation, steps=n_steps, reps=reps,
                 fmus=units, plain_steps_per_s=plain, cosim_steps_per_s=co,
                 cosim_fastest_steps_per_s=fa, ratio_cosim_over_plain=co / plain,
                 ratio_fastest_over_plain=fa / plain,
-                master_us_per_step=1e6 / co - fmu_us,
+                master_us_per_step=1e6 / co - fmu_us, loop=loop,
+                python_loop_steps_per_s=py, python_loop_master_us_per_step=1e6 / py - fmu_us,
                 ratio_rounds=[c / p for c, p in zip(cos, plains)])
 
 
@@ -218,12 +226,15 @@ def table(res: dict) -> str:
                          f"{u['us_per_step']:.2f} | {u['us_per_step_fastest']:.2f} | "
                          f"{u['flops_per_step']:.0f} | {u['limit_us']:.2f} |")
     lines += ["", "| configuration | plain (steps/s) | co-sim native | ratio | "
-              "record_every 10 | ratio | master (us/step) |", "|---|---|---|---|---|---|---|"]
+              "record_every 10 | ratio | master (us/step) | Python loop: steps/s, master us |",
+              "|---|---|---|---|---|---|---|---|"]
     for c in res["configurations"]:
         lines.append(f"| {c['structure']} {c['radiation']} | {c['plain_steps_per_s']:.0f} | "
                      f"{c['cosim_steps_per_s']:.0f} | {c['ratio_cosim_over_plain']:.2f} | "
                      f"{c['cosim_fastest_steps_per_s']:.0f} | "
-                     f"{c['ratio_fastest_over_plain']:.2f} | {c['master_us_per_step']:.1f} |")
+                     f"{c['ratio_fastest_over_plain']:.2f} | {c['master_us_per_step']:.1f} | "
+                     f"{c['python_loop_steps_per_s']:.0f}, "
+                     f"{c['python_loop_master_us_per_step']:.1f} |")
     m = res["stations_memory"]
     lines.append(f"\nstations Hydro FMU: operators {m['operators_mb']:.2f} MB, resident "
                  f"after instantiation and steps {m['rss_after_steps_mb']:.2f} MB "
