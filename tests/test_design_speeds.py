@@ -161,3 +161,26 @@ def test_long_term_with_a_speed_per_hs(tmp_path, wigley):
     assert "speed_kn [kn]" not in rows2[0]
     assert float(rows2[1]["nu0_hz [Hz]"]) > 1.4 * float(rows[1]["nu0_hz [Hz]"])   # at speed
     assert run("lt3", "--froude-number", "0.2", "--speed-per-hs", str(f)) == 2
+
+
+def test_transfer_grid_resolves_the_springing_met_at_speed(wigley):
+    """At speed the wet resonances are met at the encounter frequency: the transfer
+    functions' grid is refined (0.004 rad/s of omega_e) around the waves met there, and
+    the VBM's springing peak lies there (wigley3_journee with a girder soft enough for a
+    wet 2-node of 15.9 rad/s, inside the shipped Fn 0.2 database: the same mode shapes)."""
+    from hydroelastic.frequency_domain import response
+    from hydroelastic.hydrodynamics.database import load_database
+    from hydroelastic.loads import spectral
+    from hydroelastic.operation import with_speed
+    case = with_speed(dataclasses.replace(wigley, bending_stiffness=1e6 * (15 / 490) ** 2), 0.2)
+    db = load_database(case, "modal", build=False)
+    tr = spectral.transfer_functions(case, "modal", db, math.pi)
+    j, w2 = case.midship_section, tr.two_node_omega
+    ome, H = tr.encounter(tr.omega), np.abs(tr.H["M"][:, j])
+    near = np.abs(ome - w2) < 0.1
+    assert np.diff(ome)[near[:-1]].max() < 0.0041     # 0.057 rad/s without the refinement
+    k = int(np.argmax(np.where(np.abs(ome - w2) < 0.05 * w2, H, 0)))
+    assert abs(ome[k] / w2 - 1) < 0.03                # measured +1.7 % (A(omega_e) at speed)
+    dense = tr.omega[k] + np.linspace(-0.01, 0.01, 11)
+    Hd = np.abs(response(case, "modal", db, dense, amplitude=1.0)["bending_moment"].values[:, j])
+    assert H[k] == pytest.approx(Hd.max(), rel=5e-3)   # the peak is on the grid (0.998)

@@ -199,7 +199,14 @@ def transfer_functions(case, structure: str, database, heading: float = math.pi,
     w2 = two_node_frequency(model)
     if omegas is None:
         wet = [w for w in np.atleast_1d(model.wet_omega) if w > 0.9 * w2]
-        omegas = frequency_grid(lo, hi, wet)
+        omegas = frequency_grid(lo, hi, wet if not case.forward_speed else ())
+        a = -case.forward_speed * math.cos(heading) / case.g      # omega_e = omega + a w^2
+        if a > 0:       # at speed the wet resonances are met at omega_e: refine around the
+            for we in wet:          # waves met there, on the same steps of omega_e
+                w = (math.sqrt(1 + 4 * a * we) - 1) / (2 * a)
+                J = 1 + 2 * a * w                                  # d omega_e / d omega
+                omegas = np.union1d(omegas, frequency_grid(
+                    lo, hi, [w], refine_step=0.004 / J, refine_width=0.12 / J))
     r = response(case, structure, database, omegas, heading=heading, amplitude=1.0,
                  structure_model=model)
     w = girder_deflection(dof_deflection(r["w"].values, case, model.basis.kind),
