@@ -184,3 +184,17 @@ def test_transfer_grid_resolves_the_springing_met_at_speed(wigley):
     dense = tr.omega[k] + np.linspace(-0.01, 0.01, 11)
     Hd = np.abs(response(case, "modal", db, dense, amplitude=1.0)["bending_moment"].values[:, j])
     assert H[k] == pytest.approx(Hd.max(), rel=5e-3)   # the peak is on the grid (0.998)
+
+
+def test_speed_gate_is_on_the_damping_itself():
+    """At speed B - B_inf (the IRF's damping) may be negative in the band without a BEM
+    error: the noise search takes it with band_gate=False (the in-band gate is on B
+    itself); at rest the in-band refusal stays."""
+    from hydroelastic.hydrodynamics.quality import DatabaseError, damping_noise
+    w = np.linspace(0.2, 2.6, 17)
+    B = np.zeros((w.size, 2, 2))
+    B[:, 0, 0] = (w - 0.3) * np.exp(-w)               # -30 % of its peak at 0.2 rad/s
+    B[:, 1, 1] = w * np.exp(-w)
+    with pytest.raises(DatabaseError, match="negative"):
+        damping_noise(w, B, ["a", "b"], 1.5)
+    assert damping_noise(w, B, ["a", "b"], 1.5, band_gate=False)["noisy"] is None

@@ -87,7 +87,7 @@ def _names(ds):
     return [str(n) for n in ds["radiating_dof"].values]
 
 
-def damping_noise(omega, B, names, band_top: float) -> dict:
+def damping_noise(omega, B, names, band_top: float, band_gate: bool = True) -> dict:
     """The first frequency above ``band_top`` where the damping is noise.
 
     At each frequency above the wave band, in order, with s the largest value of
@@ -107,6 +107,8 @@ def damping_noise(omega, B, names, band_top: float) -> dict:
     band_top : the top of the case's wave band (rad/s): checked above it only (below it
         a diagonal damping below -NEGATIVE_IN_BAND of its largest value raises
         :class:`DatabaseError`)
+    band_gate : False: no check below ``band_top`` (a database at speed passes B - B_inf,
+        negative there without a BEM error, and gates B itself)
 
     Returns
     -------
@@ -122,14 +124,14 @@ def damping_noise(omega, B, names, band_top: float) -> dict:
     scale = np.max(np.abs(diag[band]), axis=0)
     scale = np.where(scale > 0, scale, np.inf)
     low = diag[band] < -NEGATIVE_DAMPING * scale
-    if low.any():
+    if band_gate and low.any():
         k, i = map(int, np.argwhere(low)[0])
         LOG.warning("radiation damping of %s is %.4g at %.4g rad/s, %.2g %% of its largest "
                     "value, inside the wave band: round-off of a mode that hardly radiates "
                     "there (an error below -%g %%)", names[i], diag[k, i], omega[k],
                     100 * diag[k, i] / scale[i], 100 * NEGATIVE_IN_BAND)
     low = diag[band] < -NEGATIVE_IN_BAND * scale
-    if low.any():
+    if band_gate and low.any():
         k, i = map(int, np.argwhere(low)[0])
         raise DatabaseError(
             f"radiation damping of {names[i]} is {diag[k, i]:.4g} at {omega[k]:.4g} rad/s, "

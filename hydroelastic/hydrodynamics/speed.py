@@ -287,7 +287,12 @@ def finish_speed_database(ds: xr.Dataset, case, band, mass=(None, None)) -> xr.D
     B_inf = damping_inf(w, B, n_tail)
     sub = ds.copy()
     sub["radiation_damping"] = ds["radiation_damping"] - xr.DataArray(B_inf, dims=dims2)
-    noise = damping_noise(w, _matrices(sub, "radiation_damping"), names, band_top)
+    # the noise above the band in B - B_inf (B's U-terms make its matrix indefinite); in the
+    # band B - B_inf may be negative without a BEM error (B(omega_e -> 0) is not B_inf:
+    # issc_6750teu_springing at Fn 0.05, pitch -19 % of its peak at 0.2 rad/s, the 2-node
+    # mode -5 % at 0.32 rad/s): the in-band gate is that of B itself, below
+    noise = damping_noise(w, _matrices(sub, "radiation_damping"), names, band_top,
+                          band_gate=False)
     if noise["noisy"] is not None:
         LOG.warning("%s at U = %.4g m/s: %s", case.name, U, noise["reason"])
     add_irf(sub, case.irf_dt, case.memory_time, omega_max=noise["omega_cap"],
