@@ -216,3 +216,26 @@ def speed_rao_figure(tables: dict, path, title: str):
     fig.suptitle(title)
     fig.tight_layout()
     return save(fig, path)
+
+
+def springing_figure(curves: dict, omega_2: float, path, title: str, points=None):
+    """The midship VBM per m of wave amplitude against the encounter frequency at several
+    Froude numbers, the wet 2-node frequency marked (docs/forward-speed.md, issc_6750teu at
+    speed): ``curves`` maps Fn to (omega_e, |M| / A) of the frequency domain, ``points``
+    Fn to (omega_e, |M| / A) of co-simulations (the ``rao`` sweep's), a top axis the wave
+    frequency at the largest Fn."""
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    for k, (fn, (we, m)) in enumerate(sorted(curves.items())):
+        ax.plot(we, m, "-", color=f"C{k}", lw=1.2, label=f"Fn {fn:g}, frequency domain")
+        if points and fn in points:
+            ax.plot(*points[fn], "o", color=f"C{k}", mfc="none", ms=5,
+                    label=f"Fn {fn:g}, co-simulation (rao)")
+    ax.axvline(omega_2, color="k", ls="--", lw=0.8)
+    ax.text(omega_2, ax.get_ylim()[1] * 0.95, " wet 2-node", fontsize=8, va="top")
+    ax.set_xlabel(r"encounter frequency $\omega_e$ (rad/s)")
+    ax.set_ylabel(r"midship VBM $|M| / A$ (N m / m)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return save(fig, path)
