@@ -198,3 +198,18 @@ def test_speed_gate_is_on_the_damping_itself():
     with pytest.raises(DatabaseError, match="negative"):
         damping_noise(w, B, ["a", "b"], 1.5)
     assert damping_noise(w, B, ["a", "b"], 1.5, band_gate=False)["noisy"] is None
+
+
+def test_sea_state_met_above_the_database_names_the_tp_allowed(wigley):
+    """A sea state whose components are met above the database at speed: the one-line
+    refusal names the shortest Tp the speed allows (wigley3_journee at Fn 0.2: waves up to
+    9.32 rad/s are met inside its 18.9 rad/s, so Tp >= 2 pi 3 / 9.32 = 2.0 s)."""
+    from hydroelastic.hydrodynamics.database import load_database
+    from hydroelastic.operation import with_speed
+    from hydroelastic.studies.sea_states import check_states
+    case = with_speed(wigley, 0.2)
+    db = load_database(case, "modal", build=False)
+    st = dict(Hs=0.02, Tp=1.3, heading_deg=180.0, duration_s=60.0, name="short")
+    with pytest.raises(ValueError, match=r"Tp = 1.3 s at Fn 0.2: .* allowed: Tp >= 2.02\d* s$"):
+        check_states(case, [st], db)
+    check_states(case, [dict(st, Tp=2.1)], db)

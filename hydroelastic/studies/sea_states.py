@@ -234,11 +234,19 @@ def check_states(case, states, database, dt=None) -> None:
                              f"{', '.join(f'{h:g}' for h in heads)} deg")
         top = case.encounter_frequency(hi, math.radians(s["heading_deg"]))
         if top > om.max() * (1 + 1e-9):
+            a = -case.forward_speed * math.cos(math.radians(s["heading_deg"])) / case.g
+            w_top = (math.sqrt(1 + 4 * a * om.max()) - 1) / (2 * a) if a > 0 else om.max()
+            tp_lo = 2 * math.pi * COMPONENT_RANGE[1] / w_top
+            tp_hi = 2 * math.pi * COMPONENT_RANGE[0] / om.min()
+            allowed = (f"Tp >= {rounded(tp_lo, 1):g} s" if tp_lo <= tp_hi else
+                       f"no Tp at this speed (the waves met inside the database, "
+                       f"{om.min():.4g}-{w_top:.4g} rad/s, span less than the spectrum's "
+                       f"components); a lower speed, or a wider hydro.omega_min / omega_max")
             raise ValueError(f"{where}: Tp = {s['Tp']} s at Fn {case.froude_number:.3g}: "
                              f"the wave components up to {rounded(hi, 1):g} rad/s are met at "
                              f"up to {rounded(top, 1):g} rad/s, above the database's "
                              f"{om.max():.4g} rad/s (its radiation is tabulated at the "
-                             f"encounter frequency); allowed: a longer Tp")
+                             f"encounter frequency); allowed: {allowed}")
         h = default_step(case, s) if dt is None else float(dt)
         if not h > 0 or s["duration_s"] < 4 * 2 * s["Tp"] + 10 * h:
             raise ValueError(f"{where}: duration_s = {s['duration_s']} s is shorter than the "
