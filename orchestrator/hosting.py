@@ -16,7 +16,9 @@ vendored package).  Two remedies, used by :mod:`orchestrator.cosim` and
 The one registry of unpacked folders (:func:`unpacked`, :func:`release_unpacked`) is
 also the master's (:mod:`orchestrator.units`): an FMU is unpacked once per process and
 version of its file, whoever hosts it; likewise its model description is parsed once
-per process and version (:func:`model_description`: a sweep's points share their FMUs).
+per process and version (:func:`model_description`: a sweep's points share their FMUs).  A model
+description is validated (fmpy's XSD schema and checks) unless its FMU carries the mark
+of a builder that generated it (:data:`GENERATED_SUFFIX`).
 """
 from __future__ import annotations
 
@@ -76,21 +78,43 @@ _DESCRIPTIONS: collections.OrderedDict = collections.OrderedDict()
 _DESCRIPTIONS_MAX = 64       # the FMU files of a few sweep points (~0.3 MB each)
 
 
+#: The mark a builder leaves beside an FMU it generated (``<name>.fmu.generated``: the
+#: size and modification time, ns, of the file as written, ``"<size> <mtime_ns>"``): the
+#: builder's model descriptions are validated by its tests with fmpy's validator, so the
+#: schema check (about 3/4 of the parse; a sweep point parses two new native FMUs) is
+#: skipped for a file that is still the one it wrote.  Every other FMU (foreign, copied,
+#: changed since) is validated.
+GENERATED_SUFFIX = ".fmu.generated"
+
+
 def _version(path: Path):
     st = path.stat()
     return (str(path.resolve()), st.st_size, st.st_mtime_ns)
 
 
+def generated_here(path, version=None) -> bool:
+    """Whether the FMU at ``path`` carries its builder's mark (:data:`GENERATED_SUFFIX`)
+    for its present size and modification time."""
+    path = Path(path)
+    size, mtime = (version or _version(path))[1:]
+    try:
+        return path.with_suffix(GENERATED_SUFFIX).read_text().split() == [str(size),
+                                                                          str(mtime)]
+    except OSError:
+        return False
+
+
 def model_description(path):
     """``fmpy.read_model_description`` of the FMU at ``path``, parsed once per process and
-    version of the file (size, mtime) and shared: read it, never change it."""
+    version of the file (size, mtime) and shared: read it, never change it.  Validated
+    unless the file carries its builder's mark (:func:`generated_here`)."""
     key = _version(Path(path))
     with _UNPACKED_LOCK:
         md = _DESCRIPTIONS.get(key)
         if md is not None:
             _DESCRIPTIONS.move_to_end(key)
             return md
-    md = fmpy.read_model_description(str(path))
+    md = fmpy.read_model_description(str(path), validate=not generated_here(path, key))
     with _UNPACKED_LOCK:
         _DESCRIPTIONS[key] = md
         while len(_DESCRIPTIONS) > _DESCRIPTIONS_MAX:

@@ -227,6 +227,38 @@ def test_fmpy_validation_reports_no_problem(modal_native, coupled_fmus, native_d
             assert not any(n.endswith(".py") for n in zf.namelist())
 
 
+def test_only_the_generated_file_skips_the_schema_check(modal_native, tmp_path):
+    """The builder marks the native FMU it wrote (validated above); the master's parse
+    skips the schema for that file only: a schema-breaking copy is refused unmarked, or
+    marked for another version of the file, and read when its mark fits."""
+    import os
+    from fmpy.model_description import ValidationError
+    from orchestrator import hosting
+    src = modal_native[1]["structure"]
+    assert hosting.generated_here(src)
+    bad = tmp_path / "bad.fmu"
+    with zipfile.ZipFile(src) as zi, zipfile.ZipFile(bad, "w") as zo:
+        for item in zi.infolist():
+            data = zi.read(item)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'variableNamingConvention="structured"',
+                                    b'variableNamingConvention="bogus"')
+                assert b'"bogus"' in data
+            zo.writestr(item, data)
+    with pytest.raises(ValidationError):
+        hosting.model_description(bad)
+    st = bad.stat()
+    mark = bad.with_suffix(hosting.GENERATED_SUFFIX)
+    mark.write_text(f"{st.st_size} {st.st_mtime_ns + 1}")
+    with pytest.raises(ValidationError):
+        hosting.model_description(bad)
+    mark.write_text(f"{st.st_size} {st.st_mtime_ns}")
+    assert hosting.model_description(bad).variableNamingConvention == "bogus"
+    os.utime(bad, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))     # changed since: checked
+    with pytest.raises(ValidationError):
+        hosting.model_description(bad)
+
+
 def test_same_variables_units_ranges_as_the_python_fmu(modal_native, coupled_fmus):
     from fmpy import read_model_description
     for name, src in (("structure", coupled_fmus["modal"]["structure"]),

@@ -195,6 +195,9 @@ def build_native_fmu(src, dest, parameters: dict | None = None, step_size: float
     os.replace(partial, dest)
     st = dest.stat()
     _write_beside(dest.with_suffix(".fmu.key"), f"{key}\n{st.st_size} {st.st_mtime_ns}")
+    # the mark of a generated FMU (orchestrator.hosting.GENERATED_SUFFIX: its model
+    # description is validated by tests/test_native.py, not at every host's parse)
+    _write_beside(dest.with_suffix(".fmu.generated"), f"{st.st_size} {st.st_mtime_ns}")
     LOG.info("built native %s (%s; operators %.3g MB)", dest, ", ".join(plats),
              len(blob) / 1e6)
     return dest
