@@ -143,10 +143,27 @@ def unpacked(path: Path) -> str:
         if entry is None:
             for old in [k for k in _UNPACKED if k[0] == key[0] and k != key]:
                 _drop(old)           # an older version of the same file
-            entry = _UNPACKED[key] = [fmpy.extract(str(path)), 0, os.getpid()]
+            entry = _UNPACKED[key] = [_extract(path), 0, os.getpid()]
             _finalize_here()
         entry[1] += 1
         return entry[0]
+
+
+#: the binaries folders this process can load (FMI 2 and FMI 3 names)
+_HOST_BINARIES = tuple(f"binaries/{p}/" for p in (fmpy.platform, fmpy.platform_tuple))
+
+
+def _host_member(name: str) -> bool:
+    """Whether ``name`` (an FMU member) is unpacked: all but the binaries of other
+    platforms (a native FMU carries five; inflating them was ~10 % of its unpacking)."""
+    return not name.startswith("binaries/") or name.startswith(_HOST_BINARIES)
+
+
+def _extract(path: Path) -> str:
+    try:
+        return fmpy.extract(str(path), include=_host_member)
+    except TypeError:                     # an fmpy without the filter: every member
+        return fmpy.extract(str(path))
 
 
 def release_unpacked(folder: str) -> None:

@@ -259,6 +259,25 @@ def test_only_the_generated_file_skips_the_schema_check(modal_native, tmp_path):
         hosting.model_description(bad)
 
 
+def test_the_host_unpacks_its_own_binaries_only(modal_native, tmp_path):
+    """The master's unpacked folder of an FMU: the model description, the resources and
+    this platform's binaries; not the other platforms' (a native FMU carries five)."""
+    import fmpy
+    from orchestrator import hosting
+    src = modal_native[1]["hydro"]
+    fmu = tmp_path / "five.fmu"
+    with zipfile.ZipFile(src) as zi, zipfile.ZipFile(fmu, "w") as zo:
+        for item in zi.infolist():
+            zo.writestr(item, zi.read(item))
+        zo.writestr("binaries/win64/Hydro.dll", b"MZ")
+    folder = Path(hosting.unpacked(fmu))
+    hosting.release_unpacked(str(folder))
+    got = sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
+    with zipfile.ZipFile(src) as zi:
+        want = sorted(n for n in zi.namelist() if not n.endswith("/"))
+    assert got == want and any(n.startswith(f"binaries/{fmpy.platform}/") for n in got)
+
+
 def test_same_variables_units_ranges_as_the_python_fmu(modal_native, coupled_fmus):
     from fmpy import read_model_description
     for name, src in (("structure", coupled_fmus["modal"]["structure"]),
