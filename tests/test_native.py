@@ -135,9 +135,19 @@ def test_runtime_alone_convolution_blocks_wave_and_band_against_numpy(tmp_path):
          p.const([0.35]), rot, phasors, wcount, 7)
     p.op("step", "BAND", 4, p.const(d0), p.const(up), p.const(lo), s, band)
     p.gemv("step", A, s, dense)
-    fmu = _tiny_fmu(tmp_path / "tiny.fmu", p, {"u": (u, n)},
+    # an output map reading blocks of its input: the zero columns skipped, the same bits
+    nb = 30
+    Zb = rng.normal(size=(2, 40, nb)) * (rng.uniform(size=(2, 40, nb)) < 0.8)
+    Zb[0, :16, 20:] = Zb[0, 16:24] = Zb[0, 24:, :20] = Zb[1, 20:] = 0.0
+    ub, zd, zs = p.reg("ub", nb), p.reg("zd", 40), p.reg("zs", 40)
+    for out, skip in ((zd, False), (zs, True)):
+        first = len(p.ops["step"])
+        p.gemv("step", Zb[0], ub, out, skip_zeros=skip)
+        p.gemv("step", Zb[1], ub, out, acc=True, skip_zeros=skip)
+    assert sum(o[1] * o[2] for o in p.ops["step"][first:]) < 0.6 * 2 * 40 * nb
+    fmu = _tiny_fmu(tmp_path / "tiny.fmu", p, {"u": (u, n), "ub": (ub, nb)},
                     {"y1": (y1, n), "y2": (y2, n), "wave": (wave, 2), "band": (band, 4),
-                     "dense": (dense, 2)}, h)
+                     "dense": (dense, 2), "zd": (zd, 40), "zs": (zs, 40)}, h)
     sl, vr = _slave(fmu)
     U = rng.normal(size=(120, n))
     sv = np.asarray(p._x[list(p.regs).index("s")])
@@ -146,6 +156,8 @@ def test_runtime_alone_convolution_blocks_wave_and_band_against_numpy(tmp_path):
     ref_band[1:] += lo * sv[:-1]
     for k in range(U.shape[0]):
         sl.setReal([vr[f"u[{i + 1}]"] for i in range(n)], list(U[k]))
+        Ub = rng.normal(size=nb)
+        sl.setReal([vr[f"ub[{i + 1}]"] for i in range(nb)], list(Ub))
         sl.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
         get = lambda name, m: np.array(sl.getReal([vr[f"{name}[{i + 1}]"]  # noqa: E731
                                                    for i in range(m)]))
@@ -159,6 +171,9 @@ def test_runtime_alone_convolution_blocks_wave_and_band_against_numpy(tmp_path):
         th = om * tt + ph
         ref_w = r * (np.cos(th) @ coef[:5] + np.sin(th) @ coef[5:])
         assert np.max(np.abs(get("wave", 2) - ref_w)) <= 1e-13 * np.max(np.abs(ref_w))
+        ref_z = Zb[0] @ Ub + Zb[1] @ Ub
+        assert np.array_equal(get("zs", 40), get("zd", 40))        # bit for bit
+        assert np.max(np.abs(get("zs", 40) - ref_z)) <= 1e-14 * np.max(np.abs(ref_z))
     assert np.max(np.abs(get("band", 4) - ref_band)) <= 1e-14 * np.max(np.abs(ref_band))
     assert np.max(np.abs(get("dense", 2) - A @ sv)) <= 1e-14 * np.max(np.abs(A @ sv))
     sl.terminate()

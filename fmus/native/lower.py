@@ -98,9 +98,11 @@ def lower_structure(slave, h: float) -> tuple[Program, dict]:
     def outputs(sec):
         if fem:
             Ox, OFf, _, cst = core._fused()
-            prog.gemv(sec, Ox[:, :2 * nd], Z, y)
-            prog.gemv(sec, Ox[:, 2 * nd:], a, y, acc=True)
-            prog.gemv(sec, OFf, Fcur, work)
+            # the output rows read blocks of the state (v: v, w: d, M: d, ...): their zero
+            # columns skipped, a quarter of the FE step's operations
+            prog.gemv(sec, Ox[:, :2 * nd], Z, y, skip_zeros=True)
+            prog.gemv(sec, Ox[:, 2 * nd:], a, y, acc=True, skip_zeros=True)
+            prog.gemv(sec, OFf, Fcur, work, skip_zeros=True)
             prog.op(sec, "ADD", y0.size, y, work, y)
         else:
             prog.gemv(sec, O, X, y)

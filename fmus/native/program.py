@@ -113,13 +113,25 @@ class Program:
             raise ValueError(f"operation {name} takes {spec}, got {len(args)} operands")
         self.ops[section].append([code, *map(int, args)])
 
-    def gemv(self, section, A, x: int, y: int, acc: bool = False) -> None:
+    def gemv(self, section, A, x: int, y: int, acc: bool = False,
+             skip_zeros: bool = False) -> None:
+        """y [+]= A x.  ``skip_zeros``: the rows in blocks, each over the columns from its
+        first to its last nonzero (:func:`_nonzero_blocks`): the same numbers, since the
+        runtime sums each y_i over the columns in order from 0 and the terms left out are
+        exact zeros (an output map whose rows read one block of the state)."""
         A = np.asarray(A, dtype=float)
         if x < y + A.shape[0] and y < x + A.shape[1]:
             raise ValueError("GEMV: its input and output registers overlap (the runtime "
                              "reads them as restrict pointers)")
-        self.op(section, "GEMV", A.shape[0], A.shape[1], self.const(A, column_major=True), x,
-                y, int(acc))
+        if not skip_zeros:
+            self.op(section, "GEMV", A.shape[0], A.shape[1], self.const(A, column_major=True),
+                    x, y, int(acc))
+            return
+        for r0, r1, c0, c1 in _nonzero_blocks(A):
+            if c1 > c0 or not acc:          # an all-zero block still writes y = 0
+                self.op(section, "GEMV", r1 - r0, c1 - c0,
+                        self.const(A[r0:r1, c0:c1], column_major=True), x + c0, y + r0,
+                        int(acc))
 
     def copy(self, section, n, src, dst):
         self.op(section, "COPY", n, src, dst)
@@ -147,6 +159,38 @@ class Program:
                          x.astype("<f8").tobytes(), k.astype("<f8").tobytes(), var.tobytes(),
                          words(self.ops["init"]), words(self.ops["step"]),
                          bytes(self._strings)])
+
+
+def _nonzero_blocks(A, overhead: int = 64) -> list:
+    """(r0, r1, c0, c1): runs of rows of ``A`` with the same span of columns [c0, c1)
+    holding their nonzeros (c0 = c1: all zero), neighbouring runs merged while that
+    costs at most ``overhead`` multiply-adds more (one operation's dispatch)."""
+    nz = A != 0
+    runs = []
+    for i in range(A.shape[0]):
+        cols = np.flatnonzero(nz[i])
+        span = (int(cols[0]), int(cols[-1]) + 1) if cols.size else (0, 0)
+        if runs and tuple(runs[-1][2:]) == span:
+            runs[-1][1] = i + 1
+        else:
+            runs.append([i, i + 1, *span])
+    blocks = []
+    for r0, r1, c0, c1 in runs:
+        if blocks:
+            b = blocks[-1]
+            if c1 == c0:
+                m0, m1 = b[2], b[3]
+            elif b[3] == b[2]:
+                m0, m1 = c0, c1
+            else:
+                m0, m1 = min(b[2], c0), max(b[3], c1)
+            merged = (r1 - b[0]) * (m1 - m0)
+            apart = (b[1] - b[0]) * (b[3] - b[2]) + (r1 - r0) * (c1 - c0)
+            if merged <= apart + overhead:
+                blocks[-1] = [b[0], r1, m0, m1]
+                continue
+        blocks.append([r0, r1, c0, c1])
+    return [tuple(b) for b in blocks]
 
 
 def read_header(blob: bytes) -> dict:
