@@ -164,12 +164,22 @@ def _timed(fn, *args, **kw):
     return out, time.perf_counter() - t0, cpu
 
 
-def rao_sweep(n_points: int = 28) -> dict:
+def rao_sweep(n_points: int = 28, runs: int = 1) -> dict:
+    """The sweep with the native builds, then ``runs`` times from the cache (median and
+    range of those, the load average before each)."""
     from benchmarks.run import rao_sweep_timing
     first, w1, c1 = _timed(_with_native, rao_sweep_timing, "sweeps.rao_sweep native")
-    second, w2, c2 = _timed(_with_native, rao_sweep_timing, "sweeps.rao_sweep native")
-    return dict(points=first["points"], first_wall_s=w1, first_cpu_s=c1, wall_s=w2,
-                cpu_s=c2, midship_vbm_max_rel_diff_vs_fd=second["midship_vbm_max_rel_diff_vs_fd"])
+    walls, cpus, loads = [], [], []
+    for _ in range(runs):
+        loads.append(os.getloadavg()[0])
+        second, w2, c2 = _timed(_with_native, rao_sweep_timing, "sweeps.rao_sweep native")
+        walls.append(w2)
+        cpus.append(c2)
+    return dict(points=first["points"], first_wall_s=w1, first_cpu_s=c1,
+                wall_s=float(np.median(walls)), cpu_s=float(np.median(cpus)),
+                wall_range_s=[min(walls), max(walls)], cpu_range_s=[min(cpus), max(cpus)],
+                loadavg_1min=loads, measured=time.strftime("%Y-%m-%d %H:%M:%S"),
+                midship_vbm_max_rel_diff_vs_fd=second["midship_vbm_max_rel_diff_vs_fd"])
 
 
 def sea_state() -> dict:
@@ -252,9 +262,23 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-sweep", action="store_true")
+    ap.add_argument("--sweep-only", type=int, metavar="RUNS", default=0,
+                    help="re-measure only the RAO sweep (RUNS runs from the cache) into the "
+                         "results file, the other figures kept")
     ap.add_argument("--out", default=str(HERE / "native_results.json"))
     args = ap.parse_args(argv)
     from orchestrator import files
+    if args.sweep_only:
+        out = Path(args.out)
+        res = json.loads(out.read_text()) if out.is_file() else {}
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+        res["rao_sweep"] = rao_sweep(runs=args.sweep_only)
+        files.write_text(out, json.dumps(res, indent=1))
+        r = res["rao_sweep"]
+        print(f"RAO sweep ({r['points']} points, both structures): {r['wall_s']:.1f} s wall "
+              f"({r['wall_range_s'][0]:.1f}-{r['wall_range_s'][1]:.1f}), {r['cpu_s']:.1f} s "
+              f"CPU, load {min(r['loadavg_1min']):.1f}-{max(r['loadavg_1min']):.1f}")
+        return 0
     res = measure(args.quick, not args.no_sweep,
                   save=lambda r: files.write_text(Path(args.out), json.dumps(r, indent=1)))
     print(table(res))

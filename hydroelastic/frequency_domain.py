@@ -63,16 +63,22 @@ def check_speed(case, database) -> None:
                          f"(load_database of the case at its speed)")
 
 
+def _irf_terms(ds: xr.Dataset, memory_time: float | None):
+    """(t, K (time, influenced, radiating), A_inf) of a database, up to ``memory_time``."""
+    t = ds["time"].values
+    K = ds["irf"].transpose("time", "influenced_dof", "radiating_dof").values
+    if memory_time is not None:
+        sel = t <= memory_time + 1e-9
+        t, K = t[sel], K[sel]
+    return t, K, _matrices(ds, "added_mass_inf", "influenced_dof", "radiating_dof")
+
+
 def radiation_coefficients(ds: xr.Dataset, omega: float, radiation: str = "irf",
-                           memory_time: float | None = None):
-    """A(omega) and B(omega) as (influenced, radiating) matrices."""
+                           memory_time: float | None = None, irf=None):
+    """A(omega) and B(omega) as (influenced, radiating) matrices (``irf``: the
+    database's :func:`_irf_terms` for ``memory_time``, taken once for many omega)."""
     if radiation == "irf":
-        t = ds["time"].values
-        K = ds["irf"].transpose("time", "influenced_dof", "radiating_dof").values
-        if memory_time is not None:
-            sel = t <= memory_time + 1e-9
-            t, K = t[sel], K[sel]
-        A_inf = _matrices(ds, "added_mass_inf", "influenced_dof", "radiating_dof")
+        t, K, A_inf = _irf_terms(ds, memory_time) if irf is None else irf
         # trapezoid weights on the IRF grid
         wt = np.full_like(t, t[1] - t[0])
         wt[0] *= 0.5
@@ -122,6 +128,8 @@ def response(case, structure: str, database: xr.Dataset, omegas, *, heading=math
     out = {k: np.zeros((len(omegas),) + s, complex) for k, s in
            (("heave", ()), ("pitch", ()), ("w", (model.n_dof,)),
             ("bending_moment", (n_s,)), ("shear_force", (n_s,)))}
+    # the IRF transposed once for all frequencies (a copy of ~nt n^2 values each)
+    irf = _irf_terms(database, memory_time) if radiation == "irf" else None
     for k, om in enumerate(omegas):
         om_e = case.encounter_frequency(om, heading)
         if not om_e > 0:
@@ -129,7 +137,7 @@ def response(case, structure: str, database: xr.Dataset, omegas, *, heading=math
                              f"{math.degrees(heading):.6g} deg and {case.forward_speed:.4g} "
                              f"m/s: encounter frequency {om_e:.4g} rad/s <= 0 (following "
                              f"seas: not handled, docs/forward-speed.md)")
-        A, B = radiation_coefficients(database, om_e, radiation, memory_time)
+        A, B = radiation_coefficients(database, om_e, radiation, memory_time, irf)
         if added_mass_on_structure:
             A = A - A_inf
         X = interpolate_excitation(database, om, heading)
