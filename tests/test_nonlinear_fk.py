@@ -491,40 +491,13 @@ def test_panels_and_still_water_balance(case, prepared):
 
 
 @pytest.mark.slow
-def test_issc_sagging_exceeds_hogging_more_at_5_than_at_2_percent_steepness(tmp_path):
-    """The ISSC 6750-TEU hull (modal, coarse database) at lambda = L, H/lambda = 2 % and
-    5 %, started from its still-water equilibrium: wave-induced sagging > hogging at 5 %,
-    and the ratio grows with the steepness.
-
-    Measured: sag/hog 1.021 at 2 % and 1.177 at 5 % (the model test: about 1.3 and 1.6-1.8;
-    the hull is taken wall-sided above the waterline, issue 23); still-water midship VBM
-    -4.047e9 N m, steady from t = 0 (start_in_balance).  Without start_in_balance the
-    start transient gave 0.954 and 1.142 with the force-summation section loads."""
-    from hydroelastic.case import resolve
-    from hydroelastic.studies.prepare import prepare
-    from hydroelastic.studies.runs import wave_run, with_froude_krylov
-    issc = with_froude_krylov(resolve("issc_6750teu"), "nonlinear")
-    p = prepare(issc, "modal", tmp_path, coarse=True)
-    j = issc.midship_section
-    print("\nISSC midship VBM, lambda = L (N m):\nH/lambda  A (m)  still water  sag  hog  "
-          "sag/hog  first harmonic  linear")
-    ratio = {}
-    for steepness in (0.02, 0.05):
-        r = wave_run(issc, "modal", 1.0, prepared=p, steepness=steepness, periods=20)
-        h = r.harmonics[2 + j]
-        ratio[steepness] = h["sag"] / h["hog"]
-        print(f"{steepness:.2f}  {h['wave_amplitude']:.3f}  {h['still_water']:.4e}  "
-              f"{h['sag']:.4e}  {h['hog']:.4e}  {ratio[steepness]:.3f}  {h['h1']:.4e}  "
-              f"{r.reference['M'][j]:.4e}")
-        assert h["still_water"] < 0                  # hogging in still water
-    assert ratio[0.05] > 1.05
-    assert ratio[0.05] > ratio[0.02] > 1
-
-
 @pytest.mark.slow
 def test_issc_fe_and_modal_start_from_the_still_water_equilibrium(tmp_path):
-    """Both structures start from their own still-water equilibrium (the FE one on its nodes,
-    w_start, the rotations condensed) with the load that balances it (start_in_balance):
+    """The ISSC hull to the deck at lambda = L (coarse databases): sagging exceeds hogging,
+    more in the steeper wave (modal sag/hog measured 1.35 at H/lambda 2 %, 1.97 at 5.2 %;
+    the model tests about 1.3 and 1.6-1.8), and both structures start from their own
+    still-water equilibrium (the FE one on its nodes, w_start, the rotations condensed)
+    with the load that balances it (start_in_balance):
     at lambda = L, H/lambda 5.2 % their still-water VBM agree within 1 % (measured 0.10 %)
     and their wave-induced sag and hog within 3 % (0.49 %, 0.59 %); in calm water the
     midship VBM stays within 1e-3 of its start value (measured 1.9e-4 modal, < 1e-5 FE).
@@ -539,6 +512,15 @@ def test_issc_fe_and_modal_start_from_the_still_water_equilibrium(tmp_path):
     for s in ("modal", "fem"):
         p = prepare(issc, s, tmp_path / s, coarse=True)
         h[s] = wave_run(issc, s, 1.0, prepared=p, steepness=0.052, periods=20).harmonics[2 + j]
+    # sagging exceeds hogging, more at 5.2 % than at 2 % (the modal runs; one test with
+    # the runs above, so that one worker prepares the ISSC FMUs once)
+    p = prepare(issc, "modal", tmp_path / "modal", coarse=True)
+    h2 = wave_run(issc, "modal", 1.0, prepared=p, steepness=0.02, periods=20).harmonics[2 + j]
+    ratio = {0.02: h2["sag"] / h2["hog"], 0.052: h["modal"]["sag"] / h["modal"]["hog"]}
+    print(f"\nISSC midship VBM, lambda = L: sag/hog {ratio[0.02]:.3f} at 2 %, "
+          f"{ratio[0.052]:.3f} at 5.2 %; still water {h2['still_water']:.4e} N m")
+    assert h2["still_water"] < 0                      # hogging in still water
+    assert ratio[0.052] > 1.05 and ratio[0.052] > ratio[0.02] > 1
     sw = h["fem"]["still_water"]
     assert sw < 0 and h["modal"]["still_water"] == pytest.approx(sw, rel=0.01)
     for k in ("sag", "hog"):
