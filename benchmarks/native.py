@@ -178,6 +178,7 @@ def rao_sweep(n_points: int = 28, runs: int = 1) -> dict:
     return dict(points=first["points"], first_wall_s=w1, first_cpu_s=c1,
                 wall_s=float(np.median(walls)), cpu_s=float(np.median(cpus)),
                 wall_range_s=[min(walls), max(walls)], cpu_range_s=[min(cpus), max(cpus)],
+                walls_s=walls, cpus_s=cpus,
                 loadavg_1min=loads, measured=time.strftime("%Y-%m-%d %H:%M:%S"),
                 midship_vbm_max_rel_diff_vs_fd=second["midship_vbm_max_rel_diff_vs_fd"])
 
