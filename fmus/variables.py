@@ -380,9 +380,9 @@ HYDRO = (
                     "every step; 0: n chosen at the first step so that the evaluations are "
                     "at most T / 50 apart (T the period of the largest wave component)"),
     Var("fk_prediction_error", OUT, unit="1",
-        description="froude_krylov_every > 1: the largest difference between the predicted "
-                    "and the evaluated F_fk + F_hs at an evaluation, over the largest "
-                    "wave-induced F_fk + F_hs so far (worst dof); else 0"),
+        description="froude_krylov_every > 1: the root mean square of the difference "
+                    "between the predicted and the evaluated F_fk + F_hs at the evaluations, "
+                    "over the largest wave-induced F_fk + F_hs so far (worst dof); else 0"),
 )
 
 

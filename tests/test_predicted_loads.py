@@ -82,9 +82,10 @@ def test_the_prediction_converges_with_its_interval_and_its_estimate_tells_the_e
     for every in (8, 4, 2):
         err, pred, _, _ = _track(every, 2)
         errs[every] = err
-        print(f"\nevery {every}: max error {err:.3e}, the run's estimate "
-              f"{pred.prediction_error:.3e}")
-        assert 0.5 * err <= pred.prediction_error <= 2.0 * err
+        print(f"\nevery {every}: max error {err:.3e}, the run's estimate: largest "
+              f"{pred.largest_prediction_error:.3e}, rms {pred.prediction_error:.3e}")
+        assert 0.5 * err <= pred.largest_prediction_error <= 2.0 * err
+        assert 0 < pred.prediction_error <= pred.largest_prediction_error
     assert errs[4] < errs[8] / 4 and errs[2] < errs[4] / 4, errs
 
 
@@ -151,21 +152,23 @@ def test_the_hydro_fmu_predicting_between_evaluations_gives_the_same_sag_and_hog
     """paper_barge, lambda = L, H / lambda 3 % (the bottom stays wet), dt = T / 100: the loads evaluated every
     2nd step (chosen by the FMU: T / 50 apart) against every step: the first harmonic,
     sag and hog of the midship VBM within 0.3 %, and the FMU's own estimate of its
-    prediction error reported (below 3 %) and above the difference it makes."""
+    prediction error reported (2.2 %, below the 5 % of the warning; it is that of the
+    loads at the evaluations, the VBM's is far smaller)."""
     from hydroelastic.studies.runs import wave_run
     case, p = barge
     T = 2 * math.pi / case.wave_frequency(1.0)
     runs = {}
     for every in (1, 0):
-        runs[every] = wave_run(case, "modal", 1.0, prepared=p, dt=T / 100, periods=14,
+        runs[every] = wave_run(case, "modal", 1.0, prepared=p, dt=T / 100, periods=12,
                                steepness=0.03, froude_krylov="nonlinear",
                                hydro_parameters=dict(froude_krylov_every=every))
     j = 2 + case.midship_section
     a, b = runs[1].harmonics[j], runs[0].harmonics[j]
     rel = {k: b[k] / a[k] - 1 for k in ("h1_nd", "sag_nd", "hog_nd")}
-    print(list(runs[0].dataset.data_vars))
-    est = float(runs[0].dataset["hydro.fk_prediction_error"].values[-1]) \
-        if "hydro.fk_prediction_error" in runs[0].dataset else None
+    est = runs[0].dataset.attrs["froude_krylov_prediction_error"]
     print("\nevery 2 / every 1 - 1: " + ", ".join(f"{k} {v:+.2e}" for k, v in
                                                          rel.items()) + f"; estimate {est}")
     assert all(abs(v) < 3e-3 for v in rel.values()), rel
+    # the estimate (rms at the evaluations, worst dof): the flat bottom leaving the water
+    # at the ends makes it 2.2 %, below the runs' warning
+    assert 0 < est < 0.05 and runs[1].dataset.attrs["froude_krylov_prediction_error"] == 0

@@ -27,9 +27,11 @@ error of the prediction is O((omega Delta)^(p + 1)) of the nonlinear part for a
 component of frequency omega, Delta the interval between evaluations; it is measured
 as the run goes: at each evaluation (once p + 1 are stored) the prediction for that
 instant (the farthest extrapolation) is compared with the evaluated loads, and
-:attr:`PredictedLoads.prediction_error` is the largest difference over the largest
-wave-induced load (F_fk + F_hs minus its value at the first evaluation, the
-still-water state), the worst dof.
+:attr:`PredictedLoads.prediction_error` is the root mean square of the difference over
+the largest wave-induced load (F_fk + F_hs minus its value at the first evaluation, the
+still-water state), the worst dof (:attr:`~PredictedLoads.largest_prediction_error` the
+largest difference: one instant, e.g. a flat bottom leaving the water, which the
+structure's response smooths).
 """
 from __future__ import annotations
 
@@ -74,13 +76,26 @@ class PredictedLoads:
         self._values: list[np.ndarray] = []     # [F_fk, F_hs + C w] (2, n_dof) per evaluation
         self._first = None                      # F_fk + F_hs of the first evaluation
         self._error = np.zeros(self.n_dof)      # largest |predicted - evaluated| per dof
+        self._squares = np.zeros(self.n_dof)    # and the sum of its squares
+        self._compared = 0
         self._scale = np.zeros(self.n_dof)      # largest |F_fk + F_hs - first| per dof
         self.evaluations = 0
 
     @property
     def prediction_error(self) -> float:
-        """The largest prediction error over the largest wave-induced load (worst dof); 0
-        until two evaluations have been compared (and always with ``every = 1``)."""
+        """The root mean square of the prediction error at the evaluations over the largest
+        wave-induced load (worst dof); 0 until an evaluation has been compared (and always
+        with ``every = 1``)."""
+        ok = self._scale > 0
+        if not ok.any() or self._compared == 0:
+            return 0.0
+        rms = np.sqrt(self._squares[ok] / self._compared)
+        return float((rms / self._scale[ok]).max())
+
+    @property
+    def largest_prediction_error(self) -> float:
+        """The largest prediction error at an evaluation over the largest wave-induced load
+        (worst dof): one instant, e.g. a flat bottom leaving the water."""
         ok = self._scale > 0
         if not ok.any():
             return 0.0
@@ -165,7 +180,10 @@ class PredictedLoads:
             self._first = total.copy()
         if len(self._times) == self.order + 1:
             p = self._predict(t)
-            np.maximum(self._error, np.abs(p[0] + p[1] - value[0] - value[1]), out=self._error)
+            e = np.abs(p[0] + p[1] - value[0] - value[1])
+            np.maximum(self._error, e, out=self._error)
+            self._squares += e * e
+            self._compared += 1
         np.maximum(self._scale, np.abs(total - self._first), out=self._scale)
         self._times.append(t)
         self._values.append(value)
@@ -178,7 +196,8 @@ class PredictedLoads:
                     times=list(self._times),
                     values=[v.copy() for v in self._values],
                     first=None if self._first is None else self._first.copy(),
-                    error=self._error.copy(), scale=self._scale.copy(),
+                    error=self._error.copy(), squares=self._squares.copy(),
+                    compared=self._compared, scale=self._scale.copy(),
                     evaluations=self.evaluations)
 
     def set_state(self, state: dict) -> None:
@@ -188,5 +207,7 @@ class PredictedLoads:
         self._values = [np.array(v, dtype=float) for v in state["values"]]
         self._first = None if state["first"] is None else np.array(state["first"], dtype=float)
         self._error = np.array(state["error"], dtype=float)
+        self._squares = np.array(state["squares"], dtype=float)
+        self._compared = int(state["compared"])
         self._scale = np.array(state["scale"], dtype=float)
         self.evaluations = int(state["evaluations"])
