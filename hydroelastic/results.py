@@ -259,7 +259,7 @@ def _coords(case, ds, x_deflection):
 
 
 #: above this estimate of the wetted-hull loads' prediction error a run warns
-PREDICTION_WARNING = 0.05
+PREDICTION_WARNING = 0.01
 
 
 def froude_krylov_prediction(ds, what: str) -> float | None:
@@ -271,8 +271,9 @@ def froude_krylov_prediction(ds, what: str) -> float | None:
     err = float(ds["hydro.fk_prediction_error"].values[-1])
     if err > PREDICTION_WARNING:
         LOG.warning("%s: the wetted-hull loads predicted between their evaluations "
-                    "(froude_krylov_every) were up to %.1f %% of the wave-induced loads off "
-                    "(worst dof); evaluate them more often", what, 100 * err)
+                    "(froude_krylov_every) were %.1f %% (rms) of the wave-induced loads off "
+                    "(worst dof): sag and hog peaks may be off by as much; evaluate them "
+                    "more often (a smaller --froude-krylov-every)", what, 100 * err)
     return err
 
 

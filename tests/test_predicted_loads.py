@@ -149,10 +149,10 @@ def barge(tmp_path_factory):
 
 
 def test_the_hydro_fmu_predicting_between_evaluations_gives_the_same_sag_and_hog(barge):
-    """paper_barge, lambda = L, H / lambda 3 % (the bottom stays wet), dt = T / 100: the loads evaluated every
+    """paper_barge, lambda = L, H / lambda 3 %, dt = T / 100: the loads evaluated every
     2nd step (chosen by the FMU: T / 50 apart) against every step: the first harmonic,
     sag and hog of the midship VBM within 0.3 %, and the FMU's own estimate of its
-    prediction error reported (2.2 %, below the 5 % of the warning; it is that of the
+    prediction error reported (2.2 %, above the 1 % of the warning; it is that of the
     loads at the evaluations, the VBM's is far smaller)."""
     from hydroelastic.studies.runs import wave_run
     case, p = barge
@@ -170,5 +170,5 @@ def test_the_hydro_fmu_predicting_between_evaluations_gives_the_same_sag_and_hog
                                                          rel.items()) + f"; estimate {est}")
     assert all(abs(v) < 3e-3 for v in rel.values()), rel
     # the estimate (rms at the evaluations, worst dof): the flat bottom leaving the water
-    # at the ends makes it 2.2 %, below the runs' warning
+    # at the ends makes it 2.2 % (the runs warn above 1 %)
     assert 0 < est < 0.05 and runs[1].dataset.attrs["froude_krylov_prediction_error"] == 0
