@@ -69,6 +69,7 @@ class PredictedLoads:
         self.n_dof = loads.n_dof
         self.C = np.zeros((self.n_dof, self.n_dof))
         self._f, self._linear_done, self._pending = None, False, None
+        self._floor = np.zeros(self.n_dof)      # the least load scale (_scales)
         if self.every is not None and self.every > 1:
             self._linear_parts()
         self._calls = 0
@@ -81,25 +82,34 @@ class PredictedLoads:
         self._scale = np.zeros(self.n_dof)      # largest |F_fk + F_hs - first| per dof
         self.evaluations = 0
 
+    def _scales(self) -> np.ndarray:
+        """Each dof's wave-induced load scale: the largest |F_fk + F_hs - first| so far, at
+        least 1 % of the hydrostatic restoring of a motion that lifts the hull by the waves'
+        sqrt(sum a_k^2) (C_ii a_ref / max |phi_i|): a dof the waves hardly load (a box's heave
+        at lambda = L) is not judged on its round-off."""
+        return np.maximum(self._scale, self._floor)
+
     @property
     def prediction_error(self) -> float:
         """The root mean square of the prediction error at the evaluations over the largest
         wave-induced load (worst dof); 0 until an evaluation has been compared (and always
         with ``every = 1``)."""
-        ok = self._scale > 0
+        scale = self._scales()
+        ok = scale > 0
         if not ok.any() or self._compared == 0:
             return 0.0
         rms = np.sqrt(self._squares[ok] / self._compared)
-        return float((rms / self._scale[ok]).max())
+        return float((rms / scale[ok]).max())
 
     @property
     def largest_prediction_error(self) -> float:
         """The largest prediction error at an evaluation over the largest wave-induced load
         (worst dof): one instant, e.g. a flat bottom leaving the water."""
-        ok = self._scale > 0
+        scale = self._scales()
+        ok = scale > 0
         if not ok.any():
             return 0.0
-        return float((self._error[ok] / self._scale[ok]).max())
+        return float((self._error[ok] / scale[ok]).max())
 
     def _linear_parts(self) -> None:
         """C and the linear Froude-Krylov transfer f (the second: with waves), once."""
@@ -110,6 +120,9 @@ class PredictedLoads:
         self.C = loads.stiffness()
         waves = self._waves = loads._waves
         if waves is not None:
+            a_ref = float(np.sqrt(np.sum(waves.amplitudes ** 2)))
+            phi = np.abs(loads.grid.phi).max(axis=1)
+            self._floor = 0.01 * np.abs(np.diag(self.C)) * a_ref / np.where(phi > 0, phi, np.inf)
             self._f = loads.linear_transfer()
             self._af = (waves.amplitudes * np.exp(1j * waves.phases))[:, None] * self._f
 
