@@ -11,6 +11,7 @@ import numpy as np
 
 from .common import (add_case, add_froude_number, add_structure, floats, out_folder,
                      positive_float)
+from .screen import add_screen
 
 LOG = logging.getLogger(__name__)
 
@@ -201,6 +202,7 @@ def cmd_long_term(args) -> int:
     from ..case import resolve
     from ..loads import figures, long_term, report
     from ..studies.journal import Journal
+    from . import screen as screen_cli
     from .common import with_froude_number
     case = with_froude_number(resolve(args.case), args)
     cells = design_cells(args, case)
@@ -210,8 +212,10 @@ def cmd_long_term(args) -> int:
     years = _levels(args.years, "--years", 0, 1e4)
     if not 0 < args.at_sea_fraction <= 1:
         raise ValueError(f"--at-sea-fraction {args.at_sea_fraction}: allowed (0, 1]")
+    screen = screen_cli.screen_fraction(args)
     if args.sea_states:            # before any work: the folder is this case's and structure's
-        check_sea_states_folder(Path(args.sea_states), case, args.structure)
+        check_sea_states_folder(Path(args.sea_states), case, args.structure,
+                                any_loads=screen is not None)
     out = out_folder(args.out)
     t0 = time.perf_counter()
     transfers = _transfers(case, args.structure, cells)
@@ -239,8 +243,14 @@ def cmd_long_term(args) -> int:
     ref = values[0][3]
     share = np.zeros(len(cells))
     share[keep] = lt.contributions(ref)
+    chosen = rows = shares = None
+    if screen is not None:              # every level's contributions: the union screened
+        shares = np.zeros((len(values), len(cells)))
+        for k, v in enumerate(values):
+            shares[k, keep] = lt.contributions(v[3])
+        chosen, rows = screen_cli.write_screen(args, out, cells, shares, screen)
     _write_long_term(out, case, cells, m0, nu, frac, p, share, values, x_grid, Q, anchor,
-                     q, j, report)
+                     q, j, report, chosen)
     marks = [(lab, pr, v) for lab, pr, _, v in values]
     anchors = [] if anchor is None else [("UR S11 hog", anchor["hog"]),
                                          ("UR S11 sag", anchor["sag"])]
@@ -253,9 +263,22 @@ def cmd_long_term(args) -> int:
                                f"share of Q_LT at the {values[0][0]} value", out /
                                "long_term_contributions.png", label="share")
     _print_long_term(args, case, cells, values, anchor, unit, lt, frac, p, q, xl, t0)
-    if args.sea_states:
-        td = _time_domain_long_term(Path(args.sea_states), case, q, j, levels, report, out,
-                                    args.at_sea_fraction)
+    if screen is not None:
+        _print_screen(args, cells, shares, chosen, rows, screen, values)
+    if args.sea_states and screen is not None:
+        res = screen_cli.screened_long_term(args, case, out, cells, p, nu, m0, values, chosen,
+                                            rows, q, j, screen, report)
+        print(f"screened long term ({len(chosen)} cells from {args.sea_states}, the other "
+              f"{len(cells) - len(chosen)} spectral): " + "; ".join(
+                  f"{r['level']}: {'sag' if q == 'M' else '+'} {r['value_pos']:.4e}, "
+                  f"{'hog' if q == 'M' else '-'} {r['value_neg']:.4e} (spectral "
+                  f"{r['value_spectral']:.4e}; cells not run "
+                  f"{100 * max(r['spectral_share_pos'], r['spectral_share_neg']):.1f} %)"
+                  for r in res))
+        print(f"wrote {args.out}/return_values_screened.csv")
+    elif args.sea_states:
+        td = screen_cli.time_domain_long_term(Path(args.sea_states), case, q, j, levels,
+                                              report, out, args.at_sea_fraction)
         print(f"time domain ({args.sea_states}: Weibull fits of the cycle maxima of each sea "
               f"state, weighted by its occurrences): " + "; ".join(
                   f"{r['level']}: sag {r['value_pos']:.4e}, hog {r['value_neg']:.4e}"
@@ -265,12 +288,14 @@ def cmd_long_term(args) -> int:
     return 0
 
 
-def check_sea_states_folder(folder, case, structure) -> None:
+def check_sea_states_folder(folder, case, structure, any_loads: bool = False) -> None:
     """A ``--sea-states`` folder is a finished sea-states run of ``case`` and
     ``structure``, not being written: every record of its ``short_term.csv`` has its
-    ``vbm_<name>.nc``, run for this case (its journal key) and this structure; a
-    ValueError (a FileNotFoundError for a missing file) names the folder, the record
-    and what differs."""
+    ``vbm_<name>.nc``, run for this case (its journal key; with ``any_loads``, the
+    ``--screen`` long term, checked per cell by :mod:`hydroelastic.cli.screen`: any
+    speed and Froude-Krylov loads) and this structure; a ValueError (a
+    FileNotFoundError for a missing file) names the folder, the record and what
+    differs."""
     import xarray as xr
 
     from ..results import read_csv_rows
@@ -300,80 +325,26 @@ def check_sea_states_folder(folder, case, structure) -> None:
                              f"{attrs.get('structure')}, this long term is --structure "
                              f"{structure}; give a sea-states folder of the same structure")
         key = key_fields(attrs.get("journal_key"))
-        if key and key.get("case") != case.key():
+        if key and key.get("case") != case.key() and not any_loads:   # (--screen: per cell)
             raise ValueError(f"{shown}: sea state {n!r} was run for another case (or other "
                              f"case settings: case key {key.get('case')}, case "
                              f"{case.name!r} has {case.key()}); give a sea-states folder of "
                              f"the same case")
 
 
-def _time_domain_long_term(folder, case, q, j, levels, report, out, at_sea) -> list:
-    """Long term from a finished ``sea-states`` run: per sea state (scatter row) the mean
-    over its seeds of the Weibull fits and of the up-crossing rate, weights from its
-    ``occurrences``; positive (sagging) and negative (hogging) maxima separately."""
-    from ..loads import long_term
-    from ..results import read_csv_rows
-    from ..studies.journal import Journal
-    for name in ("sea_states.jsonl", "short_term.csv"):
-        if not (folder / name).is_file():
-            raise FileNotFoundError(f"--sea-states {str(folder)!r}: no {name} (give the --out "
-                                    f"folder of a finished hydroelastic sea-states run)")
-    occ = {}
-    for row in Journal(folder / "sea_states.jsonl", resume=True).done.values():
-        occ[row.get("group", row["name"])] = float(row.get("occurrences", 1.0))
-    x = case.x_sections[j]
-    rows = [r for r in read_csv_rows(folder / "short_term.csv") if r["quantity"] == q
-            and abs(float(r["x_section"]) - x) < 1e-6]
-    if not rows:
-        raise ValueError(f"--sea-states {str(folder)!r}: no {q} rows at x = {x:g} m (a run of "
-                         f"another case?)")
-    groups = {}
-    for r in rows:
-        groups.setdefault(r["group"], []).append(r)
-    names = [g for g in groups if occ.get(g, 0.0) > 0]
-    if not names:
-        raise ValueError(f"--sea-states {str(folder)!r}: the sea states' occurrences sum to 0")
-    mean = lambda g, c: float(np.mean([float(r[c]) for r in groups[g]]))
-    for g in names:          # a record with fewer than 10 peaks has no Weibull fit (NaN)
-        for side in ("pos", "neg"):
-            fit = (mean(g, f"td_weibull_shape_{side}"), mean(g, f"td_weibull_scale_{side}"))
-            if not all(np.isfinite(fit)) or mean(g, "td_upcrossing_rate_hz") <= 0:
-                n_peaks = groups[g][0].get("td_n_peaks", "fewer than 10")
-                raise ValueError(
-                    f"--sea-states {str(folder)!r}: sea state {g!r} has no Weibull fit of "
-                    f"its {'positive' if side == 'pos' else 'negative'} {q} peaks at x = "
-                    f"{x:g} m ({n_peaks} peaks; the fit needs at least 10); allowed: records "
-                    f"long enough for 10 peaks (a longer duration_s in the scatter file), or "
-                    f"long-term without --sea-states (the spectral long term)")
-    pg = np.array([occ[g] for g in names])
-    nu = np.array([mean(g, "td_upcrossing_rate_hz") for g in names])
-    lts = {side: long_term.LongTerm(pg, nu, long_term.weibull_survival(
-        [mean(g, f"td_weibull_shape_{side}") for g in names],
-        [mean(g, f"td_weibull_scale_{side}") for g in names])) for side in ("pos", "neg")}
-    res = []
-    for lab, pr, _ in levels:
-        if "years" in lab:          # the return period at the time domain's own rate
-            yrs = float(lab.split()[0])
-            pr = 1.0 / lts["pos"].cycles(yrs, at_sea)
-        res.append(dict(level=lab, probability_per_cycle=pr, quantity=q, x_section=x,
-                        value_pos=lts["pos"].value(pr), value_neg=lts["neg"].value(pr),
-                        sea_states=len(names)))
-    report.write_table(out / "return_values_td.csv", res, list(res[0]),
-                       "N m" if q == "M" else "N")
-    return res
-
-
 def _write_long_term(out, case, cells, m0, nu, frac, p, share, values, x, Q, anchor, q, j,
-                     report):
+                     report, chosen=None):
     speed = any(c.get("speed_kn") is not None for c in cells)     # a speed column given
     cols = ("name", "Hs", "Tp", "gamma", "spectrum", "heading_deg") + (
         ("speed_kn",) if speed else ()) + ("p", "m0", "std", "nu0_hz",
-                                           "wave_energy_fraction", "contribution")
+                                           "wave_energy_fraction", "contribution") + (
+        () if chosen is None else ("screened",))
+    picked = set() if chosen is None else {int(i) for i in chosen}
     rows = [dict(name=c["name"], Hs=c["Hs"], Tp=c["Tp"], gamma=c["gamma"], spectrum=c["spectrum"],
                  heading_deg=c["heading_deg"], speed_kn=c.get("speed_kn"), p=p[i], m0=m0[i],
                  std=math.sqrt(m0[i]), nu0_hz=nu[i] if m0[i] > 0 else 0.0,
-                 wave_energy_fraction=frac[i], contribution=share[i])
-            for i, c in enumerate(cells)]
+                 wave_energy_fraction=frac[i], contribution=share[i],
+                 screened=int(i in picked)) for i, c in enumerate(cells)]
     unit = "N m" if q == "M" else "N"
     report.write_table(out / "long_term_cells.csv", rows, cols, unit)
     report.write_table(out / "long_term.csv", [dict(value=a, exceedance_per_cycle=b)
@@ -407,6 +378,21 @@ def _print_long_term(args, case, cells, values, anchor, unit, lt, frac, p, q, xl
               f"~1e-8), not a check")
     print(f"wrote {args.out}/long_term.csv, return_values.csv, long_term_cells.csv"
           + ("" if args.no_figures else ", long_term.png, long_term_contributions.png"))
+
+
+def _print_screen(args, cells, shares, chosen, rows, fraction, values) -> None:
+    from .screen import SCREEN_FILE
+    hours = len(rows) * args.screen_seeds * args.screen_duration / 3600
+    carried = ", ".join(f"{100 * float(np.sum(s[chosen])):.1f} % at the {v[0]} value"
+                        for s, v in zip(shares, values))
+    print(f"screen {fraction:g}: {len(chosen)} of {len(cells)} cells carry {carried} of "
+          f"the spectral exceedance ({len(rows) * args.screen_seeds} records, {hours:.3g} h "
+          f"of sea); wrote {args.out}/{SCREEN_FILE}")
+    if not args.sea_states:
+        print(f"run them: hydroelastic sea-states --scatter {args.out}/{SCREEN_FILE} "
+              f"--structure {args.structure} --out {args.out}/sea_states [--froude-krylov "
+              f"nonlinear] [--slamming]; then this command again with --sea-states "
+              f"{args.out}/sea_states")
 
 
 def cmd_fatigue(args) -> int:
@@ -533,6 +519,7 @@ def register(sub) -> None:
     s.add_argument("--sea-states", default=None,
                    help="also the time-domain long term (Weibull fits, sag and hog apart) of "
                         "a finished sea-states --out folder, weighted by its occurrences")
+    add_screen(s)
     add_partial_spectra(s)
     add_froude_number(s)
     add_speed_per_hs(s)

@@ -197,6 +197,8 @@ FIXED_UNITS = {
     "section_modulus_m3": "m3", "split_omega": "rad/s", "nu0_hz": "Hz",
     "life_dirlik_years": "year", "std_M": "N m", "max_M": "N m", "min_M": "N m",
     "max_abs_M": "N m", "ur_s11_hog": "N m", "ur_s11_sag": "N m", "speed_kn": "kn",
+    "screened": "-", "screen": "-", "spectral_share_pos": "-", "spectral_share_neg": "-",
+    "time_domain_cells": "-", "time_domain_probability": "-",
 }
 
 
@@ -227,7 +229,7 @@ def design_unit(column: str, unit: str = "unit") -> str | None:
         return "-"
     if base == "m0":
         return squared(unit)
-    if base in ("std", "value", "value_pos", "value_neg"):
+    if base in ("std", "value", "value_pos", "value_neg", "value_spectral"):
         return unit
     if base.startswith(("td_", "fd_")) and base in SHORT_TERM_COLUMNS:
         u = column_unit(base, unit)

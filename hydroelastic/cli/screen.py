@@ -1,0 +1,210 @@
+"""``long-term --screen F``: the frequency-domain screen of a scatter diagram for the time
+domain, and the long term of a finished ``sea-states`` folder (``--sea-states``): the
+time domain's Weibull fits alone (``return_values_td.csv``) or, with ``--screen``,
+mixed with the spectral cells left out (``return_values_screened.csv``;
+:mod:`hydroelastic.loads.screening`, docs/design-loads.md section 3)."""
+from __future__ import annotations
+
+import logging
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .common import positive_float, positive_int
+
+LOG = logging.getLogger(__name__)
+
+SCREEN_FILE = "screened_sea_states.csv"
+
+
+def add_screen(p) -> None:
+    """The options of the screen."""
+    p.add_argument("--screen", default=None, metavar="F",
+                   help="screen the diagram for the time domain: write OUT/"
+                        f"{SCREEN_FILE}, the fewest cells carrying the share F (0-1] of the "
+                        "spectral exceedance at the first level (run it with sea-states); "
+                        "with --sea-states the long term of those records mixed with the "
+                        "other cells' spectral laws")
+    p.add_argument("--screen-duration", type=positive_float, default=None,
+                   help="duration_s of each screened sea state (default 10800: 3 hours)")
+    p.add_argument("--screen-seeds", type=positive_int, default=None,
+                   help="seeds per screened sea state (default 1)")
+
+
+def screen_fraction(args):
+    """F of ``--screen`` (None without it), the duration and seeds defaulted; the
+    screen's own options without ``--screen`` are refused."""
+    from ..loads import screening
+    if args.screen is None:
+        given = [o for o, v in (("--screen-duration", args.screen_duration),
+                                ("--screen-seeds", args.screen_seeds)) if v is not None]
+        if given:
+            raise ValueError(f"{' and '.join(given)}: only with --screen F (the screen's "
+                             f"sea states)")
+        return None
+    args.screen_duration = 10800.0 if args.screen_duration is None else args.screen_duration
+    args.screen_seeds = 1 if args.screen_seeds is None else args.screen_seeds
+    return screening.check_fraction(args.screen)
+
+
+def time_domain_fits(folder: Path, q: str, x: float) -> dict:
+    """Per sea state (scatter row: the ``group`` of its seeds) of a finished
+    ``sea-states`` folder: its ``occurrences``, the mean over its seeds of the
+    up-crossing rate and of the Weibull fits of the cycle maxima (``pos``) and minima
+    (``neg``) of ``q`` at section ``x``, and its first record's journal row and key.
+    A ValueError names the folder and the sea state without a fit."""
+    from ..results import read_csv_rows
+    from ..studies.journal import Journal, key_fields
+    shown = f"--sea-states {str(folder)!r}"
+    for name in ("sea_states.jsonl", "short_term.csv"):
+        if not (folder / name).is_file():
+            raise FileNotFoundError(f"{shown}: no {name} (give the --out folder of a finished "
+                                    f"hydroelastic sea-states run)")
+    records = {}
+    for k, row in Journal(folder / "sea_states.jsonl", resume=True).done.items():
+        records.setdefault(row.get("group", row["name"]), (row, key_fields(k)))
+    rows = [r for r in read_csv_rows(folder / "short_term.csv") if r["quantity"] == q
+            and abs(float(r["x_section"]) - x) < 1e-6]
+    if not rows:
+        raise ValueError(f"{shown}: no {q} rows at x = {x:g} m (a run of another case?)")
+    groups = {}
+    for r in rows:
+        groups.setdefault(r["group"], []).append(r)
+    out = {}
+    for g, rs in groups.items():
+        if g not in records:
+            continue
+        mean = lambda c: float(np.mean([float(r[c]) for r in rs]))
+        fit = dict(nu=mean("td_upcrossing_rate_hz"), occurrences=float(
+            records[g][0].get("occurrences", 1.0)), row=records[g][0], key=records[g][1])
+        for side in ("pos", "neg"):
+            fit[f"shape_{side}"] = mean(f"td_weibull_shape_{side}")
+            fit[f"scale_{side}"] = mean(f"td_weibull_scale_{side}")
+            if not (math.isfinite(fit[f"shape_{side}"]) and math.isfinite(
+                    fit[f"scale_{side}"]) and fit["nu"] > 0):
+                raise ValueError(
+                    f"{shown}: sea state {g!r} has no Weibull fit of its "
+                    f"{'positive' if side == 'pos' else 'negative'} {q} peaks at x = {x:g} m "
+                    f"({rs[0].get('td_n_peaks', 'fewer than 10')} peaks; the fit needs at "
+                    f"least 10); allowed: records long enough for 10 peaks (a longer "
+                    f"duration_s), or long-term without --sea-states (the spectral long term)")
+        out[g] = fit
+    return out
+
+
+def time_domain_long_term(folder, case, q, j, levels, report, out, at_sea) -> list:
+    """Long term from a finished ``sea-states`` run alone: per sea state the mean over its
+    seeds of the Weibull fits and of the up-crossing rate, weights from its
+    ``occurrences``; sagging (maxima) and hogging (minima) apart."""
+    from ..loads import long_term
+    x = case.x_sections[j]
+    fits = time_domain_fits(Path(folder), q, x)
+    names = [g for g, f in fits.items() if f["occurrences"] > 0]
+    if not names:
+        raise ValueError(f"--sea-states {str(folder)!r}: the sea states' occurrences sum to 0")
+    pg = np.array([fits[g]["occurrences"] for g in names])
+    nu = np.array([fits[g]["nu"] for g in names])
+    lts = {side: long_term.LongTerm(pg, nu, long_term.weibull_survival(
+        [fits[g][f"shape_{side}"] for g in names],
+        [fits[g][f"scale_{side}"] for g in names])) for side in ("pos", "neg")}
+    res = []
+    for lab, pr, _ in levels:
+        if "years" in lab:          # the return period at the time domain's own rate
+            pr = 1.0 / lts["pos"].cycles(float(lab.split()[0]), at_sea)
+        res.append(dict(level=lab, probability_per_cycle=pr, quantity=q, x_section=x,
+                        value_pos=lts["pos"].value(pr), value_neg=lts["neg"].value(pr),
+                        sea_states=len(names)))
+    report.write_table(out / "return_values_td.csv", res, list(res[0]),
+                       "N m" if q == "M" else "N")
+    return res
+
+
+def write_screen(args, out: Path, cells, shares, fraction: float) -> tuple:
+    """The screened cells (indices, largest contribution first; ``shares``: the cells'
+    contributions at each design level) and their ``sea-states`` rows, written to
+    ``OUT/screened_sea_states.csv``."""
+    from ..loads import screening
+    chosen = screening.choose_levels(shares, fraction)
+    rows = screening.sea_state_rows(cells, chosen, args.screen_duration, args.screen_seeds)
+    screening.write_sea_states(out / SCREEN_FILE, rows)
+    return chosen, rows
+
+
+def _matching(folder, fits, case, structure, cells, chosen, rows, screen_file) -> dict:
+    """{cell index: fit} of the screened cells' records in the folder; a ValueError names
+    the first screened cell without its record, or a record of another sea state, ship
+    or structure."""
+    from ..loads.speeds import cell_case
+    from ..studies.runs import with_froude_krylov
+    shown = f"--sea-states {str(folder)!r}"
+    out = {}
+    for i, r in zip(chosen, rows):
+        f = fits.get(r["name"])
+        if f is None:
+            raise ValueError(f"{shown}: the screened sea state {r['name']!r} (Hs {r['Hs']:g} m, "
+                             f"Tp {r['Tp']:g} s, heading {r['heading_deg']:g}) has no finished "
+                             f"record there; run: hydroelastic sea-states --scatter "
+                             f"{screen_file} --out {folder} "
+                             f"--resume")
+        rec, key = f["row"], f["key"]
+        same = all(abs(float(rec.get(c, math.nan)) - float(r[c])) <= 1e-9 * max(1.0, abs(
+            float(r[c]))) for c in ("Hs", "Tp", "heading_deg", "gamma")) and \
+            rec.get("spectrum", "jonswap") == r["spectrum"] and \
+            (rec.get("speed_kn") is None) == (r["speed_kn"] is None) and \
+            (r["speed_kn"] is None or abs(float(rec["speed_kn"]) - r["speed_kn"]) < 1e-9)
+        if not same:
+            raise ValueError(f"{shown}: sea state {r['name']!r} is not the screened cell (Hs "
+                             f"{rec.get('Hs')} / {r['Hs']:g} m, Tp {rec.get('Tp')} / "
+                             f"{r['Tp']:g} s, heading {rec.get('heading_deg')} / "
+                             f"{r['heading_deg']:g}); give the folder of a sea-states run of "
+                             f"{SCREEN_FILE}")
+        if rec.get("structure", structure) != structure:
+            raise ValueError(f"{shown}: sea state {r['name']!r} was run with --structure "
+                             f"{rec.get('structure')}, this long term is --structure "
+                             f"{structure}")
+        sailed = cell_case(case, cells[int(i)])
+        ships = {cell_case(with_froude_krylov(case, fk), cells[int(i)]).key()
+                 for fk in ("linear", "nonlinear")} | {sailed.key()}
+        if key.get("case") not in ships:
+            raise ValueError(f"{shown}: sea state {r['name']!r} was run for another ship or "
+                             f"case settings (case key {key.get('case')}; {case.name!r} "
+                             f"sailing it has {sailed.key()}, linear or nonlinear loads)")
+        out[int(i)] = f
+    return out
+
+
+def screened_long_term(args, case, out: Path, cells, p, nu, m0, values, chosen, rows, q, j,
+                       fraction, report) -> list:
+    """``return_values_screened.csv``: the screened cells' records of ``--sea-states``
+    mixed with the other cells' spectral laws, per side, with the share of the cells left
+    spectral at each value (warned above 1 - F + 5 %)."""
+    from ..loads import screening
+    folder = Path(args.sea_states)
+    x = case.x_sections[j]
+    td = _matching(folder, time_domain_fits(folder, q, x), case, args.structure, cells,
+                   chosen, rows, out / SCREEN_FILE)
+    lts = screening.screened_long_term(p, nu, m0, td)
+    res, worst = [], 0.0
+    for lab, pr, _, spectral in values:
+        if "years" in lab:
+            pr = 1.0 / lts["pos"].cycles(float(lab.split()[0]), args.at_sea_fraction)
+        row = dict(level=lab, probability_per_cycle=pr, quantity=q, x_section=x,
+                   value_spectral=spectral)
+        for side in ("pos", "neg"):
+            v = lts[side].value(pr)
+            row[f"value_{side}"] = v
+            row[f"spectral_share_{side}"] = s = screening.spectral_share(lts[side], v)
+            worst = max(worst, s)
+        row.update(time_domain_cells=len(td), time_domain_probability=float(
+            sum(p[i] for i in td)), screen=fraction)
+        res.append(row)
+    report.write_table(out / "return_values_screened.csv", res, list(res[0]),
+                       "N m" if q == "M" else "N")
+    if worst > 1 - fraction + screening.SHARE_MARGIN:
+        LOG.warning("--screen %g: the cells left in the frequency domain carry %.1f %% of the "
+                    "long-term exceedance at the screened value (the screen allowed %.1f %% "
+                    "at the spectral value): the time domain moved the design value into "
+                    "cells not run; screen a larger share", fraction, 100 * worst,
+                    100 * (1 - fraction))
+    return res

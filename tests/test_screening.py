@@ -1,0 +1,133 @@
+"""The frequency-domain screen of a scatter diagram for the time domain (issue 25 section
+4; hydroelastic.loads.screening, docs/design-loads.md section 3).
+
+- the screen is the fewest cells reaching the share F at every level (and no cell that
+  contributes nothing);
+- the screened long term with records whose fits are the cells' own Rayleigh laws is the
+  spectral long term to round-off; a heavier sagging tail moves the sagging value alone;
+- end to end on paper_barge (real FMUs): long-term --screen writes the sea-states file of
+  the screened cells, sea-states runs it, long-term --screen --sea-states mixes them: its
+  values are the mixture of the records' own fits and the other cells' Rayleigh laws, and
+  a folder without a screened cell is a one-line error.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from hydroelastic.cli import main
+from hydroelastic.loads import long_term, screening
+from hydroelastic.results import read_csv_rows
+
+
+def test_the_screen_is_the_fewest_cells_reaching_the_share():
+    share = np.array([0.05, 0.4, 0.0, 0.3, 0.25])
+    assert screening.choose(share, 0.5).tolist() == [1, 3]          # 0.7 >= 0.5, 0.4 < 0.5
+    assert screening.choose(share, 0.7).tolist() == [1, 3]          # exactly 0.7
+    assert screening.choose(share, 0.71).tolist() == [1, 3, 4]
+    assert screening.choose(share, 1.0).tolist() == [1, 3, 4, 0]    # never the empty cell
+    two = np.array([[0.9, 0.1, 0.0], [0.2, 0.1, 0.7]])              # two levels: the union
+    assert sorted(screening.choose_levels(two, 0.8).tolist()) == [0, 2]
+    for bad in ("0", "1.5", "x", "nan", "-0.2"):
+        with pytest.raises(ValueError, match=r"--screen .*allowed \(0, 1\]|give the share"):
+            screening.check_fraction(bad)
+
+
+def _cells(n=12, seed=3):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(0.01, 1, n), rng.uniform(0.05, 0.2, n), rng.uniform(0.2, 4, n) ** 2
+
+
+def test_rayleigh_records_give_back_the_spectral_long_term():
+    p, nu, m0 = _cells()
+    spectral = long_term.LongTerm(p, nu, long_term.rayleigh_survival(m0))
+    td = {}
+    for i in (0, 4, 7):
+        k, lam = screening.rayleigh_as_weibull(m0[i])
+        td[i] = dict(nu=nu[i], shape_pos=k, scale_pos=lam, shape_neg=k, scale_neg=lam)
+    lts = screening.screened_long_term(p, nu, m0, td)
+    for q in (1e-3, 1e-6, 1e-9):
+        x = spectral.value(q)
+        for side in ("pos", "neg"):
+            assert lts[side].value(q) == pytest.approx(x, rel=1e-10)
+            c = spectral.contributions(x)
+            assert screening.spectral_share(lts[side], x) == pytest.approx(
+                1 - c[[0, 4, 7]].sum(), rel=1e-10)
+
+
+def test_a_heavier_sagging_tail_moves_the_sagging_value_alone():
+    p, nu, m0 = _cells()
+    spectral = long_term.LongTerm(p, nu, long_term.rayleigh_survival(m0))
+    big = int(np.argmax(p * m0))
+    k, lam = screening.rayleigh_as_weibull(m0[big])
+    td = {big: dict(nu=nu[big], shape_pos=k, scale_pos=1.2 * lam, shape_neg=k, scale_neg=lam)}
+    lts = screening.screened_long_term(p, nu, m0, td)
+    x = spectral.value(1e-8)
+    assert lts["neg"].value(1e-8) == pytest.approx(x, rel=1e-10)
+    sag = lts["pos"].value(1e-8)
+    assert x < sag < 1.2 * x            # between the spectral and the cell's own scaling
+    # the cell alone at 1.2 x its scale: the mixture's exceedance at sag is its own law's
+    w = lts["pos"].weights
+    assert float(lts["pos"].exceedance(sag)[0]) == pytest.approx(1e-8, rel=1e-9)
+    assert w.sum() == pytest.approx(1.0)
+
+
+DIAGRAM = ("Hs [m],Tp [s],occurrences\n1.0,10.0,300\n2.0,9.5,200\n3.0,10.0,100\n"
+           "4.0,12.0,40\n5.0,12.0,10\n6.0,13.0,2\n")
+
+
+def test_screen_runs_the_cells_that_make_the_value(tmp_path, capsys):
+    diagram = tmp_path / "diagram.csv"
+    diagram.write_text("\ufeff" + DIAGRAM)
+    out = tmp_path / "lt"
+    lt_argv = ["long-term", "--scatter", str(diagram), "--screen", "0.9", "--out", str(out),
+               "--probability", "1e-4", "--years", "1", "--screen-duration", "400",
+               "--no-figures"]
+    assert main(lt_argv) == 0
+    text = capsys.readouterr().out
+    assert "screen 0.9: 2 of 6 cells" in text and "sea-states --scatter" in text
+    cells = list(read_csv_rows(out / "long_term_cells.csv"))
+    share = np.array([float(c["contribution"]) for c in cells])
+    picked = [c["name"] for c in cells if c["screened"] == "1"]
+    assert sorted(picked) == ["c0005", "c0006"]                   # the two largest
+    assert share[[4, 5]].sum() >= 0.9 > share[5]
+    screened = list(read_csv_rows(out / "screened_sea_states.csv"))
+    assert [r["name"] for r in screened] == ["c0006", "c0005"]
+    assert float(screened[0]["occurrences"]) == pytest.approx(2 / 652, rel=1e-12)
+    assert float(screened[1]["duration_s"]) == 400.0
+    ss = tmp_path / "ss"
+    assert main(["sea-states", "--scatter", str(out / "screened_sea_states.csv"), "--out",
+                 str(ss), "--no-figures", "--processes", "2"]) == 0
+    capsys.readouterr()
+    assert main(lt_argv + ["--sea-states", str(ss)]) == 0
+    assert "screened long term (2 cells" in capsys.readouterr().out
+    rv = list(read_csv_rows(out / "return_values_screened.csv"))
+    # the mixture by hand: the records' fits (short_term.csv, midship M) and the others'
+    # Rayleigh laws with their spectral rates
+    st = {r["group"]: r for r in read_csv_rows(ss / "short_term.csv")
+          if r["quantity"] == "M" and float(r["x_over_L"]) == pytest.approx(0.5)}
+    p = np.array([float(c["p"]) for c in cells])
+    nu = np.array([float(c["nu0_hz"]) for c in cells])
+    m0 = np.array([float(c["m0"]) for c in cells])
+    for side in ("pos", "neg"):
+        k = np.array([float(st[c["name"]][f"td_weibull_shape_{side}"]) if c["name"] in st
+                      else 2.0 for c in cells])
+        lam = np.array([float(st[c["name"]][f"td_weibull_scale_{side}"]) if c["name"] in st
+                        else math.sqrt(2 * m0[i]) for i, c in enumerate(cells)])
+        rate = np.array([float(st[c["name"]]["td_upcrossing_rate_hz"]) if c["name"] in st
+                         else nu[i] for i, c in enumerate(cells)])
+        mix = long_term.LongTerm(p, rate, long_term.weibull_survival(k, lam))
+        assert float(rv[0][f"value_{side}"]) == pytest.approx(mix.value(1e-4), rel=1e-8)
+        x = float(rv[0][f"value_{side}"])
+        c = mix.contributions(x)
+        assert float(rv[0][f"spectral_share_{side}"]) == pytest.approx(c[:4].sum(), rel=1e-6)
+        q1 = 1 / mix.cycles(1.0)
+        assert float(rv[1][f"value_{side}"]) == pytest.approx(mix.value(q1), rel=1e-8)
+    assert rv[0]["time_domain_cells"] == "2"
+    # a folder without one of the screened cells: one line naming it and the command
+    (ss / "sea_states.jsonl").write_text((ss / "sea_states.jsonl").read_text()
+                                         .splitlines()[0] + "\n")
+    assert main(lt_argv + ["--sea-states", str(ss)]) == 2
+    err = capsys.readouterr().err
+    assert "the screened sea state 'c0005'" in err and "--resume" in err
+    assert len(err.strip().splitlines()) == 1
