@@ -213,3 +213,45 @@ def test_sea_state_met_above_the_database_names_the_tp_allowed(wigley):
     with pytest.raises(ValueError, match=r"Tp = 1.3 s at Fn 0.2: .* allowed: Tp >= 2.02\d* s$"):
         check_states(case, [st], db)
     check_states(case, [dict(st, Tp=2.1)], db)
+
+
+def test_screened_sea_states_sail_their_speed(tmp_path):
+    """long-term --screen over a case with a speed per Hs (Fn 0.2 below Hs 0.05 m, at
+    rest from it on) writes each screened cell's speed into the sea-states file; the
+    records of that file are taken as this case's at their own speeds by the screened
+    and by the plain time-domain long term (a folder at a speed per Hs was refused as
+    "another case" before)."""
+    from hydroelastic.cli import main
+    from hydroelastic.results import read_csv_rows
+    (tmp_path / "speeds.csv").write_text("Hs [m],froude_number [-]\n0.0,0.2\n0.05,0.2\n"
+                                         "0.05,0.0\n")
+    text = (CASES_DIR / "wigley3_journee.toml").read_text().replace(
+        'mesh = "data/', f'mesh = "{CASES_DIR}/data/') + '\n[operation]\nspeed_per_hs = ' \
+        '"speeds.csv"\n'
+    ship = tmp_path / "ship.toml"
+    ship.write_text(text)
+    d = tmp_path / "diagram.csv"
+    d.write_text("Hs,Tp,occurrences\n0.04,2.5,10\n0.06,2.5,10\n")
+    lt = ["long-term", "--case", str(ship), "--scatter", str(d), "--out", str(tmp_path / "lt"),
+          "--no-figures", "--screen", "1", "--screen-duration", "80", "--probability", "1e-4",
+          "--years", "1"]
+    assert main(lt) == 0
+    rows = list(read_csv_rows(tmp_path / "lt" / "screened_sea_states.csv"))
+    wig = resolve("wigley3_journee")
+    kn = {r["name"]: float(r["speed_kn"]) for r in rows}
+    assert kn["c0001"] == pytest.approx(0.2 * math.sqrt(wig.g * wig.length) / KNOT, rel=1e-12)
+    assert kn["c0002"] == 0.0
+    ss = tmp_path / "ss"
+    assert main(["sea-states", "--case", str(ship), "--scatter",
+                 str(tmp_path / "lt" / "screened_sea_states.csv"), "--out", str(ss),
+                 "--no-figures", "--processes", "2"]) == 0
+    assert main(lt + ["--sea-states", str(ss)]) == 0
+    rv = list(read_csv_rows(tmp_path / "lt" / "return_values_screened.csv"))
+    assert rv[0]["time_domain_cells"] == "2" and float(rv[0]["spectral_share_pos"]) == 0.0
+    plain = lt[:lt.index("--screen")] + ["--probability", "1e-4", "--years", "1",
+                                         "--sea-states", str(ss)]
+    assert main(plain) == 0                       # the time-domain long term alone
+    td = list(read_csv_rows(tmp_path / "lt" / "return_values_td.csv"))
+    # every cell run: the screened long term is the time domain's own
+    assert float(td[0]["value_pos"]) == pytest.approx(float(rv[0]["value_pos"]), rel=1e-9)
+    assert float(td[0]["value_neg"]) == pytest.approx(float(rv[0]["value_neg"]), rel=1e-9)

@@ -325,10 +325,11 @@ def check_sea_states_folder(folder, case, structure, any_loads: bool = False) ->
                              f"{attrs.get('structure')}, this long term is --structure "
                              f"{structure}; give a sea-states folder of the same structure")
         key = key_fields(attrs.get("journal_key"))
-        if key and key.get("case") != case.key() and not any_loads:   # (--screen: per cell)
+        sailed = cell_case(case, key.get("state") or {})     # at the record's own speed
+        if key and key.get("case") not in (case.key(), sailed.key()) and not any_loads:
             raise ValueError(f"{shown}: sea state {n!r} was run for another case (or other "
                              f"case settings: case key {key.get('case')}, case "
-                             f"{case.name!r} has {case.key()}); give a sea-states folder of "
+                             f"{case.name!r} has {sailed.key()}); give a sea-states folder of "
                              f"the same case")
 
 
