@@ -90,3 +90,20 @@ def structure_from_case(case, kind: str, basis: str | None = None, *, mass_scale
     kw.update({k: v for k, v in options.items() if v is not None})
     basis = basis or ("stations" if kind == "fem" else "modal")
     return build_structure(beam, kind, basis=basis, reference_beam=ref, **kw)
+
+
+_WET: dict = {}
+
+
+def wet_structure(case, structure: str, database):
+    """The structure model of a case with its database's A_inf (its wet modes), built once
+    per process and shared (read it, never change it): the sweeps' checks, the
+    frequency-domain reference and the whipping split use the same one, and a sweep's
+    forked workers inherit it from the parent."""
+    key = (case.key(), structure, database.attrs.get("database_key"))
+    if key not in _WET:
+        A_inf = np.asarray(database["added_mass_inf"].transpose(
+            "influenced_dof", "radiating_dof").values, float)
+        _WET[key] = structure_from_case(case, structure, database.attrs.get("basis_kind"),
+                                        added_mass_inf=A_inf)
+    return _WET[key]

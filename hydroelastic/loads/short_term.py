@@ -30,7 +30,6 @@ import logging
 import math
 
 import numpy as np
-from scipy import stats as sps
 
 LOG = logging.getLogger(__name__)
 
@@ -75,6 +74,8 @@ def weibull_fit(peaks) -> tuple:
     peaks = peaks[peaks > 0]
     if peaks.size < 10:
         return math.nan, math.nan
+    # scipy.stats imported where used: a sweep's workers (whipping_peaks) skip its ~0.3 s
+    from scipy import stats as sps
     k, _, lam = sps.weibull_min.fit(peaks, floc=0)
     return float(k), float(lam)
 
@@ -91,6 +92,7 @@ def rayleigh_ks(peaks, sigma: float) -> tuple:
     peaks = np.asarray(peaks, float)
     if peaks.size < 5 or not sigma > 0:
         return math.nan, math.nan
+    from scipy import stats as sps
     r = sps.kstest(peaks, "rayleigh", args=(0.0, float(sigma)))
     return float(r.statistic), float(r.pvalue)
 

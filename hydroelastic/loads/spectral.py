@@ -35,7 +35,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from fmus.hydro.waves import irregular_wave, jonswap, pierson_moskowitz
 
@@ -116,6 +115,8 @@ class Transfer:
                              f"{self.omega[-1]:.4g} rad/s (the database range)")
         if quantity not in self._splines:
             h = self.H[quantity]
+            # imported here: a sweep's workers (split_frequency) skip scipy.interpolate
+            from scipy.interpolate import CubicSpline
             self._splines[quantity] = (CubicSpline(self.omega, h.real, axis=0),
                                        CubicSpline(self.omega, h.imag, axis=0))
         re, im = self._splines[quantity]
@@ -141,11 +142,8 @@ def split_frequency(case, structure: str, database, fraction: float | None = Non
     frac = SPLIT_FRACTION if fraction is None else float(fraction)
     key = ("split", case.key(), structure, database.attrs.get("database_key"))
     if key not in _CACHE:
-        from ..structure import structure_from_case
-        A_inf = database["added_mass_inf"].transpose("influenced_dof", "radiating_dof").values
-        model = structure_from_case(case, structure, database.attrs.get("basis_kind"),
-                                    added_mass_inf=A_inf)
-        _CACHE[key] = two_node_frequency(model)
+        from ..structure import wet_structure
+        _CACHE[key] = two_node_frequency(wet_structure(case, structure, database))
     return frac * _CACHE[key]
 
 

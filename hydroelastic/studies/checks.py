@@ -151,18 +151,6 @@ def _model(case, kind):
     return _MODELS[key]
 
 
-def wet_model(case, structure: str, database):
-    """The structure model with the database's A_inf (its wet modes), cached per process."""
-    from ..structure import structure_from_case
-    key = (case.key(), structure, database.attrs.get("database_key"))
-    if key not in _MODELS:
-        A_inf = np.asarray(database["added_mass_inf"].transpose(
-            "influenced_dof", "radiating_dof").values, float)
-        _MODELS[key] = structure_from_case(case, structure, database.attrs.get("basis_kind"),
-                                           added_mass_inf=A_inf)
-    return _MODELS[key]
-
-
 def check_run(case, structure: str, database, omegas, dt, periods, scheme_name: str,
               ramp_periods: float = 3, window: int = 4,
               allow_short: bool = False) -> str | None:
@@ -174,7 +162,8 @@ def check_run(case, structure: str, database, omegas, dt, periods, scheme_name: 
     steady-amplitude fit (:func:`short_record`; in wave periods, the same at every
     frequency) instead of refusing it."""
     from ..operation import steps_per_period
-    model = wet_model(case, structure, database)
+    from ..structure import wet_structure
+    model = wet_structure(case, structure, database)
     if len(np.atleast_1d(omegas)) > MAX_POINTS:
         raise ValueError(f"{len(np.atleast_1d(omegas))} wave frequencies in one sweep; at most "
                          f"{MAX_POINTS} (split the sweep)")

@@ -13,6 +13,7 @@ The results are the same numbers either way (same code, same inputs; tested).
 from __future__ import annotations
 
 import ctypes
+import gc
 import logging
 import os
 import signal
@@ -57,6 +58,9 @@ def _init_blas():
 
 def _init_worker():
     _init_blas()
+    # what the worker inherits from the parent (modules, databases, models) lives as long
+    # as it does: out of the collector's sight, a full collection no longer walks it all
+    gc.freeze()
     # the parent decides about interruptions: a Ctrl-C reaches the whole process
     # group, and the parent terminates its workers itself (see _stop)
     signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -21,6 +21,7 @@ from ..native import for_run
 from orchestrator.master import MasterError, run as run_master
 
 from ..case import basis_of, resolve
+from ..structure import wet_structure
 from ..frequency_domain import response
 from ..results import deflection_points, section_tag
 from ..schemes import RUN_SCHEMES, scheme
@@ -110,7 +111,8 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
         omegas = [case.wave_frequency(lol) for lol in lambdas]
         check_run(case, s, p.database, omegas, dt, periods, "gauss-seidel")
         fd = response(case, s, p.database, omegas,
-                      amplitude=case.wave_amplitude if per_unit is None else 1.0)
+                      amplitude=case.wave_amplitude if per_unit is None else 1.0,
+                      structure_model=wet_structure(case, s, p.database))
         refs[s] = fd
     jobs = [(case, s, lol, dt, periods, radiation, build_dir, coarse, amp, xw)
             for s in structures for lol in lambdas]
