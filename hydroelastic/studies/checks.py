@@ -189,6 +189,30 @@ def check_run(case, structure: str, database, omegas, dt, periods, scheme_name: 
 TRUNCATION_QUANTITIES = (("M", "VBM"), ("V", "VSF"), ("w", "deflection"))
 
 
+_TRUNCATION: dict = {}
+
+
+def _truncation_setup(case):
+    """What :func:`truncation_estimate` uses at every wave frequency, once per case (a
+    sweep asks at each of its frequencies): the points x and trapezoid weights w of the
+    line load, its amplitude rho g b(x) A, and per model its basis at x and (modal) the
+    modes at the output sections."""
+    key = case.key()
+    if key not in _TRUNCATION:
+        from ..structure import beam_from_case
+        x = np.linspace(case.x_aft, case.x_fore, 801)
+        w = np.full_like(x, x[1] - x[0])
+        w[[0, -1]] *= 0.5
+        load = case.rho * case.g * beam_from_case(case).b(x) * case.wave_amplitude
+        bases = {}
+        for kind in ("modal", "fem"):
+            model = _model(case, kind)
+            bases[kind] = (model.basis(x), model.modes(model.x_sections).T
+                           if kind == "modal" else None)
+        _TRUNCATION[key] = (x, w, load, bases)
+    return _TRUNCATION[key]
+
+
 def truncation_estimate(case, omega: float) -> dict:
     """The modal-vs-FE difference of each section quantity under the wave's load.
 
@@ -199,22 +223,16 @@ def truncation_estimate(case, omega: float) -> dict:
     elastic modes) for the VBM: 0.10 at lambda/L = 0.3, 0.012 at 0.5, < 0.002 from 0.7
     up; with EI = 1e9 N m2 0.82 at lambda/L = 1 (the co-simulated modal VBM is 3.7x below
     the FE one there)."""
-    from ..structure import beam_from_case
-    beam = beam_from_case(case)
+    x, w, load, bases = _truncation_setup(case)
     k = case.wave_number(omega)
-    x = np.linspace(case.x_aft, case.x_fore, 801)
-    w = np.full_like(x, x[1] - x[0])
-    w[[0, -1]] *= 0.5
-    f = case.rho * case.g * beam.b(x) * case.wave_amplitude * np.exp(
-        1j * k * (x - case.length / 2))
+    f = load * np.exp(1j * k * (x - case.length / 2))
     out = {}
     for kind in ("modal", "fem"):
         model = _model(case, kind)
-        F = model.basis(x) @ (w * f)
+        F = bases[kind][0] @ (w * f)
         r = model.frequency_response(omega, F)
-        xs = model.x_sections
-        deflection = (model.modes(xs).T @ r["q"] if kind == "modal"
-                      else model.fe.interpolate(r["q"], xs))
+        deflection = (bases[kind][1] @ r["q"] if kind == "modal"
+                      else model.fe.interpolate(r["q"], model.x_sections))
         out[kind] = dict(M=np.abs(r["M"]), V=np.abs(r["V"]), w=np.abs(deflection))
     est = {}
     for key, name in TRUNCATION_QUANTITIES:

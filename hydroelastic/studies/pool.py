@@ -12,6 +12,7 @@ The results are the same numbers either way (same code, same inputs; tested).
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import gc
 import logging
@@ -25,30 +26,58 @@ LOG = logging.getLogger(__name__)
 _THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
-def single_thread_blas() -> bool:
-    """Set the loaded OpenBLAS to one thread (process-level parallelism); True if done."""
-    done = False
+def _openblas() -> list:
+    """(set_num_threads, get_num_threads or None) of each OpenBLAS loaded in this process
+    (numpy's and scipy's are two libraries)."""
     try:
         with open("/proc/self/maps") as fh:
             libs = {parts[-1] for parts in (line.split() for line in fh)
                     if len(parts) >= 6 and "openblas" in parts[-1].lower() and ".so" in parts[-1]}
     except OSError:
-        return False
-    for path in libs:
+        return []
+    out = []
+    for path in sorted(libs):
         if not path.startswith("/"):
             continue
         try:
             lib = ctypes.CDLL(path)
         except OSError:
             continue
-        for name in ("scipy_openblas_set_num_threads64_", "scipy_openblas_set_num_threads",
-                     "openblas_set_num_threads64_", "openblas_set_num_threads"):
-            f = getattr(lib, name, None)
-            if f is not None:
-                f(ctypes.c_int(1))
-                done = True
+        for prefix, suffix in (("scipy_openblas", "64_"), ("scipy_openblas", ""),
+                               ("openblas", "64_"), ("openblas", "")):
+            set_n = getattr(lib, f"{prefix}_set_num_threads{suffix}", None)
+            if set_n is not None:
+                get_n = getattr(lib, f"{prefix}_get_num_threads{suffix}", None)
+                if get_n is not None:
+                    get_n.restype = ctypes.c_int
+                out.append((set_n, get_n))
                 break
-    return done
+    return out
+
+
+def single_thread_blas() -> bool:
+    """Set the loaded OpenBLAS to one thread (process-level parallelism); True if done."""
+    libs = _openblas()
+    for set_n, _ in libs:
+        set_n(ctypes.c_int(1))
+    return bool(libs)
+
+
+@contextlib.contextmanager
+def one_blas_thread():
+    """The loaded OpenBLAS at one thread inside the block, at its own count again after it:
+    the parent of a sweep, whose checks and frequency-domain reference multiply small
+    matrices (a second thread only costs its wake-ups: a (41, 801) real by complex
+    product took 8 ms with two threads on a loaded machine, 0.09 ms with one) and whose
+    idle BLAS threads spin on the cores the workers need."""
+    before = [(set_n, get_n()) for set_n, get_n in _openblas() if get_n is not None]
+    for set_n, _ in before:
+        set_n(ctypes.c_int(1))
+    try:
+        yield
+    finally:
+        for set_n, n in before:
+            set_n(ctypes.c_int(n))
 
 
 def _init_blas():

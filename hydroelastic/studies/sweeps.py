@@ -27,7 +27,7 @@ from ..results import deflection_points, section_tag
 from ..schemes import RUN_SCHEMES, scheme
 from .checks import check_run
 from .journal import point_key
-from .pool import run_jobs
+from .pool import one_blas_thread, run_jobs
 from .prepare import prepare
 from .database_range import check_waves
 from ..operation import steps_per_period
@@ -105,10 +105,25 @@ def rao_sweep(case, structures, lambdas, *, dt=None, periods=None, processes: in
     per_unit = None if amplitude is None and steepness is None else 1.0
     periods = PERIODS if periods is None else periods
     lambdas = [float(v) for v in lambdas]
-    refs = {}
+    omegas = [case.wave_frequency(lol) for lol in lambdas]
+    prepared = {}
     for s in structures:          # build once in the parent; forked workers inherit it
-        p = prepare(case, s, build_dir, coarse=coarse)
-        omegas = [case.wave_frequency(lol) for lol in lambdas]
+        prepared[s] = p = prepare(case, s, build_dir, coarse=coarse)
+        wet_structure(case, s, p.database)    # its eigenproblem with the process's BLAS
+    with one_blas_thread():       # the rest multiplies small matrices
+        return _rao_points(case, structures, lambdas, omegas, prepared, dt, periods,
+                           processes, scheduler, radiation, build_dir, progress, journal,
+                           coarse, amp, per_unit, xw)
+
+
+def _rao_points(case, structures, lambdas, omegas, prepared, dt, periods, processes,
+                scheduler, radiation, build_dir, progress, journal, coarse, amp, per_unit,
+                xw) -> list:
+    """The checks, the FD reference, the co-simulations on the pool and the rows of
+    :func:`rao_sweep` (the wet structures built)."""
+    refs = {}
+    for s in structures:
+        p = prepared[s]
         check_run(case, s, p.database, omegas, dt, periods, "gauss-seidel")
         fd = response(case, s, p.database, omegas,
                       amplitude=case.wave_amplitude if per_unit is None else 1.0,
