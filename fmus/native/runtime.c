@@ -182,29 +182,53 @@ static void release(Model *m) {
 #else
 #define HOT
 #endif
-/* y (m) = [y +] A x, A column-major (m, n): rows in blocks of 8 (then 4, then 1) whose
- * sums stay in registers over the columns; each y_i summed over j in order */
+/* y (m) = [y +] A x, A column-major (m, n).  With GCC/clang: rows in passes of 16 (four
+ * vectors of sums in flight, which hide the adds' latency), the last 1-15 rows in one more
+ * pass (vectors of 4 and single sums side by side: a lone row summed alone waits on each
+ * add).  Each y_i is summed over j in order from 0 whatever its pass: the same bits. */
+#ifdef __GNUC__
+typedef double v4d __attribute__((vector_size(32)));
+/* rows i0 .. i0 + 4 NV + NS - 1 in one pass over the columns (NV, NS constants) */
+#define GEMV_PASS(NV, NS) do {                                                              \
+        v4d s_[(NV) > 0 ? (NV) : 1];                                                    \
+        double t_[(NS) > 0 ? (NS) : 1];                                                 \
+        for (int q = 0; q < (NV); q++) s_[q] = (v4d){0, 0, 0, 0};                       \
+        for (int q = 0; q < (NS); q++) t_[q] = 0.0;                                     \
+        const double *a = A + i0;                                                       \
+        for (int64_t j = 0; j < n; j++, a += m) {                                       \
+            const double xs = x[j];                                                     \
+            const v4d xj = {xs, xs, xs, xs};                                            \
+            for (int q = 0; q < (NV); q++) {                                            \
+                v4d aq;                                                                 \
+                memcpy(&aq, a + 4 * q, sizeof aq);                                      \
+                s_[q] += aq * xj;                                                       \
+            }                                                                           \
+            for (int q = 0; q < (NS); q++) t_[q] += a[4 * (NV) + q] * xs;               \
+        }                                                                               \
+        double o_[4 * ((NV) > 0 ? (NV) : 1)];                                           \
+        for (int q = 0; q < (NV); q++) memcpy(o_ + 4 * q, &s_[q], sizeof s_[q]);        \
+        for (int r = 0; r < 4 * (NV); r++) y[i0 + r] = acc ? y[i0 + r] + o_[r] : o_[r]; \
+        for (int q = 0; q < (NS); q++)                                                  \
+            y[i0 + 4 * (NV) + q] = acc ? y[i0 + 4 * (NV) + q] + t_[q] : t_[q];          \
+    } while (0)
+#endif
 HOT static void gemv(int64_t m, int64_t n, const double *restrict A, const double *restrict x,
                      double *restrict y, int acc) {
     int64_t i0 = 0;
 #ifdef __GNUC__
-    typedef double v4d __attribute__((vector_size(32)));
-    for (; i0 + 8 <= m; i0 += 8) {
-        v4d s0 = {0, 0, 0, 0}, s1 = {0, 0, 0, 0}, a0, a1;
-        const double *a = A + i0;
-        for (int64_t j = 0; j < n; j++, a += m) {
-            const v4d xj = {x[j], x[j], x[j], x[j]};
-            memcpy(&a0, a, sizeof a0);
-            memcpy(&a1, a + 4, sizeof a1);
-            s0 += a0 * xj;
-            s1 += a1 * xj;
-        }
-        double s[8];
-        memcpy(s, &s0, sizeof s0);
-        memcpy(s + 4, &s1, sizeof s1);
-        for (int r = 0; r < 8; r++) y[i0 + r] = acc ? y[i0 + r] + s[r] : s[r];
+    for (; i0 + 16 <= m; i0 += 16) GEMV_PASS(4, 0);
+    switch (m - i0) {
+    case 1: GEMV_PASS(0, 1); break;   case 2: GEMV_PASS(0, 2); break;
+    case 3: GEMV_PASS(0, 3); break;   case 4: GEMV_PASS(1, 0); break;
+    case 5: GEMV_PASS(1, 1); break;   case 6: GEMV_PASS(1, 2); break;
+    case 7: GEMV_PASS(1, 3); break;   case 8: GEMV_PASS(2, 0); break;
+    case 9: GEMV_PASS(2, 1); break;   case 10: GEMV_PASS(2, 2); break;
+    case 11: GEMV_PASS(2, 3); break;  case 12: GEMV_PASS(3, 0); break;
+    case 13: GEMV_PASS(3, 1); break;  case 14: GEMV_PASS(3, 2); break;
+    case 15: GEMV_PASS(3, 3); break;  default: break;
     }
-#endif
+#else
+    /* rows in blocks of 8 (then 4, then 1) whose sums stay in registers over the columns */
     for (; i0 + 8 <= m; i0 += 8) {
         double s[8] = {0, 0, 0, 0, 0, 0, 0, 0};
         const double *a = A + i0;
@@ -233,6 +257,7 @@ HOT static void gemv(int64_t m, int64_t n, const double *restrict A, const doubl
         }
         for (int64_t q = 0; q < r; q++) y[i0 + q] = acc ? y[i0 + q] + s[q] : s[q];
     }
+#endif
 }
 
 /* y (m) = A x, A row-major (m, n): each y_j a dot product over the contiguous row, in
