@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import logging
 import math
+from pathlib import Path
 
 import xarray as xr
 
@@ -55,7 +56,6 @@ def database_range(case, basis_kind: str, coarse: bool = False) -> tuple[float, 
     and basis, without solving: the stored database's grid, else the predicted one."""
     from ..hydrodynamics.database import (build_plan, database_key, default_cache_dir,
                                           shipped_path)
-    from ..hydrodynamics.storage import _attrs_of, _engine
     from ..structure import basis_from_case
     if getattr(case, "database", None):     # hydro.database / --database: that file's grid
         from ..interop.use import frequency_range
@@ -65,15 +65,15 @@ def database_range(case, basis_kind: str, coarse: bool = False) -> tuple[float, 
     for path in (shipped_path(case.name, basis_kind, round(case.froude_number, 6),
                               case.speed_model),
                  default_cache_dir() / f"{case.name}_{basis_kind}_{key}.nc"):
-        attrs = _attrs_of(path) if path.is_file() else {}
+        version = _version(path)
+        attrs = _stored_attrs(*version) if version else {}
         sig = attrs.get("basis_signature")
         if str(attrs.get("database_key")) == key or (sig and str(attrs.get(
                 "database_key")) == database_key(case, basis, coarse=coarse,
                                                  signature=str(sig))):
             try:          # (another signature: load_database compares the fields)
-                with xr.open_dataset(path, engine=_engine()) as f:
-                    om = f["omega"].values
-                return float(om.min()), float(om.max()), f"the database {path.name}"
+                lo, hi = _stored_range(*version)
+                return lo, hi, f"the database {path.name}"
             except Exception:       # noqa: BLE001 - unreadable: the load says why
                 break
     plan = build_plan(case, coarse=coarse)
@@ -87,6 +87,32 @@ def database_range(case, basis_kind: str, coarse: bool = False) -> tuple[float, 
         except MeshError:             # the build's own checks say why
             pass
     return float(case.omega_min), float(top), "the frequency grid of the database"
+
+
+def _version(path):
+    """(path, size, mtime ns) of a file, None if there is none."""
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return (str(path), st.st_size, st.st_mtime_ns) if path.is_file() else None
+
+
+@functools.lru_cache(maxsize=32)
+def _stored_attrs(path: str, size: int, mtime_ns: int) -> dict:
+    """The global attributes of a database file, read once per process and version of the
+    file (a sweep checks its waves every time: two files opened, ~0.1 s)."""
+    from ..hydrodynamics.storage import _attrs_of
+    return _attrs_of(Path(path))
+
+
+@functools.lru_cache(maxsize=32)
+def _stored_range(path: str, size: int, mtime_ns: int) -> tuple[float, float]:
+    """(omega min, omega max) of a database file, per process and version of the file."""
+    from ..hydrodynamics.storage import _engine
+    with xr.open_dataset(path, engine=_engine()) as f:
+        om = f["omega"].values
+    return float(om.min()), float(om.max())
 
 
 @functools.lru_cache(maxsize=8)
