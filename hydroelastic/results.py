@@ -148,7 +148,7 @@ def recorded_deflection(ds, case, basis: str, x=None) -> np.ndarray:
     """Deflection (n_t, n_x) of a master record with ``structure.w[i]`` at the points x
     (default the output sections)."""
     n = deflection_basis(case, basis, x).shape[0]
-    W = np.stack([ds[f"structure.w[{i + 1}]"].values for i in range(n)], axis=1)
+    W = np.stack([ds.variables[f"structure.w[{i + 1}]"].values for i in range(n)], axis=1)
     return deflection(W, case, basis, x)
 
 

@@ -359,21 +359,22 @@ def steady_amplitudes(ds, case, basis: str, omega: float, x_deflection=None):
     from ..loads.deflection import girder_deflection
     from ..results import recorded_deflection
     omega = case.encounter_frequency(omega)       # at speed the record's frequency
-    t = ds["time"].values
+    v = ds.variables          # the arrays without a DataArray each (~0.1 ms apiece)
+    t = v["time"].values
     n = len(case.x_sections)
     amps, phases, ok = {}, {}, True
     for key in ("M", "V"):
-        Y = np.stack([ds[f"structure.{key}[{j + 1}]"].values for j in range(n)], axis=1)
+        Y = np.stack([v[f"structure.{key}[{j + 1}]"].values for j in range(n)], axis=1)
         amps[key], phases[key], settled = _fits(t, Y, omega)
         ok &= settled
     W = recorded_deflection(ds, case, basis, x_deflection)
     amps["w"], phases["w"], _ = _fits(t, W, omega)
     if "structure.q[2]" in ds:
-        el = girder_deflection(W, ds["structure.q[1]"].values, ds["structure.q[2]"].values,
+        el = girder_deflection(W, v["structure.q[1]"].values, v["structure.q[2]"].values,
                                case, "elastic", x_deflection)
         amps["w_el"], phases["w_el"], _ = _fits(t, el, omega)
     for key, q in (("heave", 1), ("pitch", 2)):
-        a, p, settled = _fit(t, ds[f"structure.q[{q}]"].values, omega)
+        a, p, settled = _fit(t, v[f"structure.q[{q}]"].values, omega)
         amps[key], phases[key] = np.array([a]), np.array([p])
         if key == "heave":
             ok &= settled
@@ -493,10 +494,11 @@ def whipping_amplitudes(ds, case, structure, database, omega) -> np.ndarray:
     from ..loads.short_term import whipping_peaks
     from ..loads.spectral import split_frequency
     split = split_frequency(case, structure, database)
-    t = ds["time"].values
+    v = ds.variables
+    t = v["time"].values
     sel = steady_window(t, omega)
     dt = float(t[1] - t[0])
-    return np.array([whipping_peaks(ds[f"structure.M[{j + 1}]"].values[sel], dt, split)
+    return np.array([whipping_peaks(v[f"structure.M[{j + 1}]"].values[sel], dt, split)
                      ["whipping"] for j in range(len(case.x_sections))])
 
 
