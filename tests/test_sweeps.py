@@ -55,3 +55,26 @@ def test_sea_states_on_dask_equal_local(tmp_path):
     with xr.open_dataset(tmp_path / "local" / "vbm_ss001.nc") as ds:
         assert ds["M_reversals"].size > 10
         assert ds.attrs["std_M"] == local[0]["std_M"]
+
+
+def test_sweep_parent_blas_thread_and_database_file_caches(tmp_path):
+    """The sweep's parent runs OpenBLAS at one thread and restores its count after; a
+    database file's attributes and frequency range are cached per version of the file (a
+    rewritten file is read again)."""
+    import xarray as xr
+    from hydroelastic.hydrodynamics.storage import _engine
+    from hydroelastic.studies import database_range as dr
+    from hydroelastic.studies.pool import _openblas, one_blas_thread
+    counts = [get() for _, get in _openblas() if get is not None]
+    if counts:
+        with one_blas_thread():
+            assert [get() for _, get in _openblas() if get is not None] == [1] * len(counts)
+        assert [get() for _, get in _openblas() if get is not None] == counts
+    path = tmp_path / "db.nc"
+    for k, top in enumerate((2.0, 3.0)):
+        xr.Dataset(coords={"omega": np.linspace(0.1, top, 5)},
+                   attrs={"database_key": f"key{k}"}).to_netcdf(path, engine=_engine())
+        version = dr._version(path)
+        assert dr._stored_range(*version) == (0.1, top)
+        assert dr._stored_attrs(*version)["database_key"] == f"key{k}"
+        assert dr._stored_range(*version) is dr._stored_range(*version)     # cached
