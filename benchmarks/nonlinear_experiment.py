@@ -3,6 +3,7 @@ against the experiment (docs/nonlinear-loads.md, "Against the experiment").
 
     python benchmarks/nonlinear_experiment.py [--structure modal,fem] [--lambdas 1,1.25,1.5]
         [--steepness 0.021,0.052] [--periods 20] [--slamming] [--wall-sided]
+        [--wave-stretching extrapolation|wheeler] [--wave-frequency-database]
         [--out results/nonlinear-experiment]
 
 Per structure, lambda/L and steepness H / lambda: the weakly nonlinear run (hull to the
@@ -15,8 +16,13 @@ first harmonic and the linear frequency-domain response, in N m at full scale an
 rho g A L^2 B.  Beside them the ECN measurement of the same wave
 (``hydroelastic/cases/data/issc2021_6750teu/ecn_regular_waves.csv``: model scale,
 Froude-scaled here by 65^4, fresh water both) where the tests have it, run at the test's
-own wave height (A = H / 2 x 65; the steepness otherwise).  Writes
-``experiment.csv`` and ``experiment.json`` into ``--out``.
+own wave height (A = H / 2 x 65; the steepness otherwise).  Also the mean over the
+window (``mean_shift``, from the still-water VBM, sagging positive) and the heave's
+and pitch's means and first harmonics (docs/nonlinear-loads.md, "Why the mean moves too
+far towards sagging").  ``--wave-stretching wheeler`` sets the Hydro FMU's ``wave_stretching`` = 1;
+``--wave-frequency-database`` solves the database on the coarse grid plus the runs' wave
+frequencies (about 6 min per basis, cached) instead of interpolating the shipped one.
+Writes ``experiment.csv`` and ``experiment.json`` into ``--out``.
 """
 from __future__ import annotations
 
@@ -40,7 +46,9 @@ COLUMNS = ("structure", "lambda_over_L", "steepness", "A", "slamming", "topsides
            "still_water", "sag", "hog", "sag_wf", "hog_wf", "whipping", "sag_over_hog", "h1",
            "linear", "sag_nd", "hog_nd", "h1_nd", "linear_nd", "ecn_run", "ecn_sag", "ecn_hog",
            "ecn_h1", "ecn_sag_lowpass", "ecn_hog_lowpass", "sag_err", "hog_err", "h1_err",
-           "sag_wf_err", "hog_wf_err", "wall_s")
+           "sag_wf_err", "hog_wf_err", "mean_shift", "h2", "heave_mean", "heave_h1",
+           "pitch_mean", "pitch_h1", "wave_stretching", "database", "steps_per_period",
+           "periods", "wall_s")
 
 
 def ecn_table() -> dict:
@@ -58,10 +66,41 @@ def ecn_table() -> dict:
     return out
 
 
-def run(structures, lambdas, steepnesses, periods: int, slamming: bool,
-        wall_sided: bool, steps: int = 50, slamming_model: str | None = None) -> list[dict]:
-    from hydroelastic.case import resolve
+def _prepared(case, structure: str, build_dir: Path, lambdas, wave_frequency_database: bool):
+    """The case prepared on the shipped coarse database or, with
+    ``wave_frequency_database``, on a database solved on the coarse grid plus the runs'
+    wave frequencies (their diffraction force and damping then solved, not interpolated
+    between frequencies 0.107 rad/s apart; cached like any database)."""
     from hydroelastic.studies.prepare import prepare
+    if not wave_frequency_database:
+        return prepare(case, structure, build_dir, coarse=True)
+    from hydroelastic.build import build_hydro_fmu, build_structure_fmu
+    from hydroelastic.case import basis_of
+    from hydroelastic.hydrodynamics.database import (build_database, database_key,
+                                                     default_cache_dir, load_database,
+                                                     read_database)
+    from hydroelastic.structure import basis_from_case
+    from hydroelastic.studies.prepare import PreparedCase
+    basis = basis_of(structure)
+    grid = sorted(set(load_database(case, basis, coarse=True).omega.values.tolist())
+                  | {case.wave_frequency(lol) for lol in lambdas})
+    key = database_key(case, basis_from_case(case, basis), omegas=grid)
+    cached = default_cache_dir() / f"{case.name}_{basis}_{key}.nc"     # build_database's name
+    db = read_database(cached) if cached.is_file() else build_database(
+        case, basis, omegas=grid, progress=False,
+        reason="nonlinear_experiment.py --wave-frequency-database")
+    build_dir.mkdir(parents=True, exist_ok=True)
+    return PreparedCase(case=case, structure=structure, basis=basis, database=db,
+                        structure_fmu=build_structure_fmu(case, structure, build_dir, basis,
+                                                          db, False),
+                        hydro_fmu=build_hydro_fmu(case, basis, build_dir, db, False),
+                        build_dir=build_dir, coarse=False)
+
+
+def run(structures, lambdas, steepnesses, periods: int, slamming: bool,
+        wall_sided: bool, steps: int = 50, slamming_model: str | None = None,
+        wave_stretching: int = 0, wave_frequency_database: bool = False) -> list[dict]:
+    from hydroelastic.case import resolve
     from hydroelastic.studies.runs import wave_run, with_froude_krylov
     issc = with_froude_krylov(resolve("issc_6750teu"), "nonlinear")
     if wall_sided:
@@ -78,7 +117,7 @@ def run(structures, lambdas, steepnesses, periods: int, slamming: bool,
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for s in structures:
-            p = prepare(issc, s, Path(tmp) / s, coarse=True)
+            p = _prepared(issc, s, Path(tmp) / s, lambdas, wave_frequency_database)
             for lol in lambdas:
                 for st in steepnesses:
                     t0 = time.perf_counter()
@@ -86,6 +125,7 @@ def run(structures, lambdas, steepnesses, periods: int, slamming: bool,
                     amp = dict(amplitude=e["A"]) if e else dict(steepness=st)
                     T = 2 * math.pi / issc.wave_frequency(lol)
                     r = wave_run(issc, s, lol, prepared=p, periods=periods, dt=T / steps,
+                                 hydro_parameters=dict(wave_stretching=wave_stretching),
                                  **amp, **extra)
                     h = r.harmonics[2 + j]
                     A = h["wave_amplitude"]
@@ -98,6 +138,17 @@ def run(structures, lambdas, steepnesses, periods: int, slamming: bool,
                                sag_over_hog=h["sag"] / h["hog"], h1=h["h1"], linear=lin,
                                sag_nd=h["sag_nd"], hog_nd=h["hog_nd"], h1_nd=h["h1_nd"],
                                linear_nd=lin / scale)
+                    # the mean over the last 4 periods from the still-water VBM (sagging
+                    # positive) and the heave's mean (from its still-water sinkage) and h1
+                    hv, pt = r.harmonics[0], r.harmonics[1]
+                    row.update(mean_shift=h["mean"] - h["still_water"], h2=h["h2"],
+                               heave_mean=hv["mean"] - hv["still_water"], heave_h1=hv["h1"],
+                               pitch_mean=pt["mean"] - pt["still_water"], pitch_h1=pt["h1"],
+                               wave_stretching=wave_stretching,
+                               database="coarse + wave frequencies"
+                               if wave_frequency_database else "coarse",
+                               steps_per_period=steps,
+                               periods=periods)
                     row["ecn_run"] = e.get("run_id", "")
                     for k in ("sag", "hog", "h1"):
                         row[f"ecn_{k}"] = e.get(f"{k}_Nm", math.nan)
@@ -178,7 +229,9 @@ def _line(r: dict) -> str:
             f"{r['hog']:10.4e} (wf {r['hog_wf']:10.4e})  sag/hog {r['sag_over_hog']:5.3f}  h1 "
             f"{r['h1']:10.4e} lin {r['linear']:10.4e}  ECN sag {r['ecn_sag']:10.4e} "
             f"({100 * r['sag_err']:+5.1f} %) hog {r['ecn_hog']:10.4e} "
-            f"({100 * r['hog_err']:+5.1f} %)  ({r['wall_s']:.0f} s)")
+            f"({100 * r['hog_err']:+5.1f} %)  mean {r['mean_shift']:10.4e} h2 {r['h2']:9.3e} "
+            f"heave mean {r['heave_mean']:+.3f} h1 {r['heave_h1']:.3f} pitch mean "
+            f"{r['pitch_mean']:+.5f} h1 {r['pitch_h1']:.4f}  ({r['wall_s']:.0f} s)")
 
 
 def main(argv=None) -> int:
@@ -195,6 +248,14 @@ def main(argv=None) -> int:
     ap.add_argument("--wall-sided", action="store_true",
                     help="the hull wall-sided above the waterline (the model before the "
                          "hull to the deck)")
+    ap.add_argument("--wave-stretching", choices=("extrapolation", "wheeler"),
+                    default="extrapolation",
+                    help="the Hydro FMU's wave_stretching: the linear profile continued "
+                         "hydrostatically above z = 0 (0, the default) or Wheeler's (1)")
+    ap.add_argument("--wave-frequency-database", action="store_true",
+                    help="solve the database on the coarse grid plus the runs' wave "
+                         "frequencies (about 6 min per basis, then cached) instead of "
+                         "interpolating the shipped coarse one")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "nonlinear-experiment")
     ap.add_argument("--figure", type=Path, default=None,
                     help="only draw the VBM signals at lambda = L, 5.2 %% (model without and "
@@ -209,7 +270,9 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     rows = run(split(a.structure), [float(v) for v in split(a.lambdas)],
                [float(v) for v in split(a.steepness)], a.periods, a.slamming, a.wall_sided,
-               a.steps_per_period, a.slamming_model)
+               a.steps_per_period, a.slamming_model,
+               ("extrapolation", "wheeler").index(a.wave_stretching),
+               a.wave_frequency_database)
     a.out.mkdir(parents=True, exist_ok=True)
     with open(a.out / "experiment.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=COLUMNS)
