@@ -127,14 +127,20 @@ def model_description(path):
 # --------------------------------------------------------------------------
 _UNPACKED: dict = {}      # (path, size, mtime) -> [folder, instances using it, owner pid]
 _UNPACKED_LOCK = threading.Lock()
+#: folders no instance uses are kept for the next run, at most this many per process (the
+#: least recently used removed first): a native sweep's points each bring new FMUs, whose
+#: folders (8 MB of operators for the stations basis) otherwise stayed until the worker's
+#: exit and were removed then, a serial 0.1-0.4 s at the end of the sweep
+_UNPACKED_KEEP = 8
 
 
 def unpacked(path: Path) -> str:
     """The unpacked folder of the FMU at ``path``, extracted once per process and
     version of the file (size, mtime) and shared by the instances that use it; see
     :func:`release_unpacked`.  A sweep's worker unpacks each FMU once for all its
-    points (a forked worker uses its parent's folders).  A process removes the folders
-    it unpacked when it exits (also a multiprocessing worker)."""
+    points (a forked worker uses its parent's folders).  Of the folders no instance uses,
+    the :data:`_UNPACKED_KEEP` most recently used are kept, the older removed; a process
+    removes the rest of what it unpacked when it exits (also a multiprocessing worker)."""
     key = _version(path)
     with _UNPACKED_LOCK:
         entry = _UNPACKED.get(key)
@@ -143,9 +149,14 @@ def unpacked(path: Path) -> str:
         if entry is None:
             for old in [k for k in _UNPACKED if k[0] == key[0] and k != key]:
                 _drop(old)           # an older version of the same file
-            entry = _UNPACKED[key] = [_extract(path), 0, os.getpid()]
+            entry = [_extract(path), 0, os.getpid()]
             _finalize_here()
+        _UNPACKED.pop(key, None)
+        _UNPACKED[key] = entry       # the most recently used last
         entry[1] += 1
+        idle = [k for k, e in _UNPACKED.items() if e[1] == 0]
+        for old in idle[:max(0, len(idle) - _UNPACKED_KEEP)]:
+            _drop(old)
         return entry[0]
 
 

@@ -430,6 +430,24 @@ def test_an_unpacked_fmu_is_reused_within_the_process(coupled_fmus, tmp_path):
     assert b != a and os.path.isdir(b) and not os.path.isdir(a)
 
 
+def test_unused_unpacked_folders_beyond_the_kept_ones_are_removed(coupled_fmus, tmp_path):
+    import os
+    import shutil
+    from orchestrator import hosting
+    from orchestrator.units import release_unpacked, unpacked
+    folders = []
+    for k in range(hosting._UNPACKED_KEEP + 3):      # a native sweep: new FMUs each point
+        src = tmp_path / f"p{k}.fmu"
+        shutil.copy(coupled_fmus["modal"]["structure"], src)
+        folders.append(unpacked(src))
+        release_unpacked(folders[-1])
+    held = unpacked(tmp_path / "p0.fmu")              # in use: never removed
+    assert [os.path.isdir(f) for f in folders[1:]] == [False] * 2 + [True] * (
+        hosting._UNPACKED_KEEP)
+    assert os.path.isdir(held)
+    release_unpacked(held)
+
+
 def _unpack_in_worker(paths):
     from pathlib import Path
     from orchestrator.units import unpacked
