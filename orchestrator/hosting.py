@@ -30,6 +30,7 @@ import re
 import shutil
 import sys
 import threading
+import zipfile
 from pathlib import Path
 
 import fmpy
@@ -127,11 +128,13 @@ def model_description(path):
 # --------------------------------------------------------------------------
 _UNPACKED: dict = {}      # (path, size, mtime) -> [folder, instances using it, owner pid]
 _UNPACKED_LOCK = threading.Lock()
-#: folders no instance uses are kept for the next run, at most this many per process (the
-#: least recently used removed first): a native sweep's points each bring new FMUs, whose
-#: folders (8 MB of operators for the stations basis) otherwise stayed until the worker's
-#: exit and were removed then, a serial 0.1-0.4 s at the end of the sweep
+#: folders of FMUs without Python that no instance uses are kept for the next run, at most
+#: this many per process (the least recently used removed first): a native sweep's points
+#: each bring new FMUs, whose folders (8 MB of operators for the stations basis) otherwise
+#: stayed until the worker's exit and were removed then, a serial 0.1-0.4 s at the end of
+#: the sweep.  A Python FMU's folder stays (its modules may be imported from it: above)
 _UNPACKED_KEEP = 8
+_NO_PYTHON: set = set()   # the keys of _UNPACKED whose FMU has no Python module
 
 
 def unpacked(path: Path) -> str:
@@ -151,10 +154,12 @@ def unpacked(path: Path) -> str:
                 _drop(old)           # an older version of the same file
             entry = [_extract(path), 0, os.getpid()]
             _finalize_here()
+            if not _has_python(path):
+                _NO_PYTHON.add(key)
         _UNPACKED.pop(key, None)
         _UNPACKED[key] = entry       # the most recently used last
         entry[1] += 1
-        idle = [k for k, e in _UNPACKED.items() if e[1] == 0]
+        idle = [k for k, e in _UNPACKED.items() if e[1] == 0 and k in _NO_PYTHON]
         for old in idle[:max(0, len(idle) - _UNPACKED_KEEP)]:
             _drop(old)
         return entry[0]
@@ -177,6 +182,15 @@ def _extract(path: Path) -> str:
         return fmpy.extract(str(path))
 
 
+def _has_python(path: Path) -> bool:
+    """Whether the FMU at ``path`` carries Python modules (a pythonfmu FMU)."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            return any(n.endswith(".py") for n in zf.namelist())
+    except (OSError, zipfile.BadZipFile):
+        return True
+
+
 def release_unpacked(folder: str) -> None:
     """One instance less uses ``folder`` (it stays for the next run of the process)."""
     with _UNPACKED_LOCK:
@@ -191,6 +205,7 @@ def _drop(key):
         if owner == os.getpid():
             shutil.rmtree(folder, ignore_errors=True)
         del _UNPACKED[key]
+        _NO_PYTHON.discard(key)
 
 
 def _remove_unpacked():

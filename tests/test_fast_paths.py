@@ -431,20 +431,28 @@ def test_an_unpacked_fmu_is_reused_within_the_process(coupled_fmus, tmp_path):
 
 
 def test_unused_unpacked_folders_beyond_the_kept_ones_are_removed(coupled_fmus, tmp_path):
+    """Of the unpacked folders no instance uses, the most recently used ones of FMUs without
+    Python are kept (a native sweep's points each bring new FMUs); a Python FMU's stays."""
     import os
     import shutil
+    import zipfile
     from orchestrator import hosting
     from orchestrator.units import release_unpacked, unpacked
+    python_fmu = tmp_path / "python.fmu"
+    shutil.copy(coupled_fmus["modal"]["structure"], python_fmu)
+    kept = unpacked(python_fmu)
+    release_unpacked(kept)
     folders = []
-    for k in range(hosting._UNPACKED_KEEP + 3):      # a native sweep: new FMUs each point
-        src = tmp_path / f"p{k}.fmu"
-        shutil.copy(coupled_fmus["modal"]["structure"], src)
+    for k in range(hosting._UNPACKED_KEEP + 3):
+        src = tmp_path / f"p{k}.fmu"              # an FMU without Python (as a native one)
+        with zipfile.ZipFile(src, "w") as zf:
+            zf.writestr("resources/native.bin", b"operators %d" % k)
         folders.append(unpacked(src))
         release_unpacked(folders[-1])
     held = unpacked(tmp_path / "p0.fmu")              # in use: never removed
     assert [os.path.isdir(f) for f in folders[1:]] == [False] * 2 + [True] * (
         hosting._UNPACKED_KEEP)
-    assert os.path.isdir(held)
+    assert os.path.isdir(held) and os.path.isdir(kept)
     release_unpacked(held)
 
 
