@@ -98,7 +98,8 @@ def _slave(path):
 def test_runtime_alone_convolution_blocks_wave_and_band_against_numpy(tmp_path):
     """The generic operations on random data: the FIR convolution directly and in FFT
     blocks (B = 8, C = 50, N = 64), the wave sum with its ramp, a tridiagonal and a dense
-    product, against numpy's sums of the same terms (no physics anywhere)."""
+    product, the speed state (bit for bit), against numpy's sums of the same terms (no
+    physics anywhere)."""
     rng = np.random.default_rng(3)
     n, C, B, h = 3, 50, 8, 0.1
     W = rng.normal(size=(C, n, n))                # W[s]: weight of the s-th most recent input
@@ -145,9 +146,14 @@ def test_runtime_alone_convolution_blocks_wave_and_band_against_numpy(tmp_path):
         p.gemv("step", Zb[0], ub, out, skip_zeros=skip)
         p.gemv("step", Zb[1], ub, out, acc=True, skip_zeros=skip)
     assert sum(o[1] * o[2] for o in p.ops["step"][first:]) < 0.6 * 2 * 40 * nb
+    # the U-terms' state: x integrated, v extrapolated to the step's end from the means
+    sx, sve, svm, shm = p.reg("sx", n), p.reg("sve", n), p.reg("svm", n), p.reg("shm", 1)
+    p.op("step", "SPEED", n, u, svm, shm, sx, sve)
     fmu = _tiny_fmu(tmp_path / "tiny.fmu", p, {"u": (u, n), "ub": (ub, nb)},
                     {"y1": (y1, n), "y2": (y2, n), "wave": (wave, 2), "band": (band, 4),
-                     "dense": (dense, 2), "zd": (zd, 40), "zs": (zs, 40)}, h)
+                     "dense": (dense, 2), "zd": (zd, 40), "zs": (zs, 40), "sx": (sx, n),
+                     "sve": (sve, n)}, h)
+    ref_x, ref_vm, ref_hm = np.zeros(n), np.zeros(n), 0.0
     sl, vr = _slave(fmu)
     U = rng.normal(size=(120, n))
     sv = np.asarray(p._x[list(p.regs).index("s")])
@@ -174,6 +180,11 @@ def test_runtime_alone_convolution_blocks_wave_and_band_against_numpy(tmp_path):
         ref_z = Zb[0] @ Ub + Zb[1] @ Ub
         assert np.array_equal(get("zs", 40), get("zd", 40))        # bit for bit
         assert np.max(np.abs(get("zs", 40) - ref_z)) <= 1e-14 * np.max(np.abs(ref_z))
+        gap = 0.5 * ((ref_hm or h) + h)          # fmus.hydro.radiation.HydroModel.advance
+        ref_ve = U[k] + (U[k] - ref_vm) * (0.5 * h / gap)
+        ref_vm, ref_hm = U[k].copy(), h
+        ref_x += h * U[k]
+        assert np.array_equal(get("sve", n), ref_ve) and np.array_equal(get("sx", n), ref_x)
     assert np.max(np.abs(get("band", 4) - ref_band)) <= 1e-14 * np.max(np.abs(ref_band))
     assert np.max(np.abs(get("dense", 2) - A @ sv)) <= 1e-14 * np.max(np.abs(A @ sv))
     sl.terminate()
@@ -221,6 +232,62 @@ def test_native_equals_python_over_2000_coupled_steps(coupled_fmus, native_dir, 
           f"{worst:.3g} ({name}); accelerations {acc:.3g}")
     assert np.max(np.abs(ref["structure.M[6]"].values)) > 1e7       # a real response
     assert worst <= 1e-10
+
+
+@pytest.fixture(scope="module")
+def at_speed(tmp_path_factory):
+    """wigley3_journee at Fn 0.2 (the shipped database), modal: the Python FMUs with the
+    U-terms - B_inf v - C_inf x in the Hydro FMU (docs/forward-speed.md)."""
+    from hydroelastic.case import resolve
+    from hydroelastic.operation import with_speed
+    from hydroelastic.studies.prepare import prepare
+    case = with_speed(resolve("wigley3_journee"), 0.2)
+    return prepare(case, "modal", tmp_path_factory.mktemp("fmus_speed"))
+
+
+def _speed_system(p, wave, n=N_STEPS):
+    from hydroelastic.studies.runs import wave_system
+    omega = p.case.wave_frequency(1.0)
+    hp = dict(wave_kind=wave, Hs=0.05, Tp=2 * math.pi / omega)
+    system, _, _ = wave_system(p.case, "modal", 1.0, n_steps=n, prepared=p,
+                               hydro_parameters=hp)
+    hp["wave_duration"] = system.stop_time
+    return wave_system(p.case, "modal", 1.0, n_steps=n, prepared=p, hydro_parameters=hp)[0]
+
+
+@pytest.mark.parametrize("wave", [0, 1])
+def test_native_equals_python_at_forward_speed(at_speed, native_dir, wave):
+    """Fn 0.2, convolution radiation: the native Hydro FMU steps the U-terms' state (x, the
+    extrapolated v) as the Python model does; every recorded signal within 1e-10 of its
+    maximum over 2000 coupled steps, and the U-terms a real share of F_rad."""
+    from orchestrator.master import run
+    from hydroelastic.native import native_system
+    system = _speed_system(at_speed, wave)
+    from hydroelastic.hydrodynamics.storage import coefficients
+    system.record = ["structure.*", "hydro.F[*]", "hydro.eta", "hydro.F_rad[*]", "hydro.v[*]"]
+    ref = run(system)
+    nat = run(native_system(system, native_dir, ["linux64"]))
+    worst, name = _rel(ref, nat)
+    n = sum(1 for k in ref.data_vars if k.startswith("hydro.v["))
+    V = np.array([ref[f"hydro.v[{i}]"].values for i in range(1, n + 1)])
+    Fr = np.array([ref[f"hydro.F_rad[{i}]"].values for i in range(1, n + 1)])
+    share = np.max(np.abs(coefficients(at_speed.database).damping_inf @ V)) / np.max(np.abs(Fr))
+    print(f"\nFn 0.2 wave {wave}: native vs Python max rel {worst:.3g} ({name}); "
+          f"|B_inf v| / |F_rad| {share:.3g}")
+    assert share > 1e-2          # the U-terms a real part of the force compared
+    assert worst <= 1e-10
+
+
+def test_native_fmu_at_speed_validates_and_restores_its_state(at_speed, native_dir):
+    """fmpy validation of the native Hydro FMU at speed, and its state (the U-terms'
+    registers with the rest) got, set and serialised mid-run: the run continues alike."""
+    from fmpy.validation import validate_fmu
+    from hydroelastic.native import native_system
+    system = _speed_system(at_speed, 0, n=200)
+    nat = native_system(system, native_dir, ["linux64"])
+    path = {c.name: Path(c.fmu_path) for c in nat.components}["hydro"]
+    assert validate_fmu(str(path)) == [], path
+    _state_round_trip(path, system.step_size)
 
 
 # --- the FMI side ---------------------------------------------------------------------------
@@ -334,19 +401,24 @@ def _instance(path, name="u"):
 
 
 def test_state_get_set_and_serialise_restore_the_run(modal_native):
-    path = modal_native[1]["hydro"]
+    _state_round_trip(modal_native[1]["hydro"], modal_native[0].step_size)
+
+
+def _state_round_trip(path, h):
+    """300 steps of a Hydro FMU, its state got and serialised, 60 more steps three times:
+    on, after fmi2SetFMUstate, after the deserialised state: bit-identical."""
     s, md, v = _instance(path)
-    h = modal_native[0].step_size
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
-    vin = [v[f"v[{i}]"].valueReference for i in range(1, 9)]
-    out = [v[f"F[{i}]"].valueReference for i in range(1, 9)]
+    n = sum(1 for k in v if k.startswith("v["))
+    vin = [v[f"v[{i}]"].valueReference for i in range(1, n + 1)]
+    out = [v[f"F[{i}]"].valueReference for i in range(1, n + 1)]
 
     def steps(k0, k1):
         rows = []
         for k in range(k0, k1):
-            s.setReal(vin, list(0.1 * np.sin(0.3 * k + np.arange(8))))
+            s.setReal(vin, list(0.1 * np.sin(0.3 * k + np.arange(n))))
             s.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
             rows.append(s.getReal(out))
         return np.array(rows)

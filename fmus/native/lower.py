@@ -18,8 +18,9 @@ a program of the generic runtime:
   (:class:`~fmus.hydro.waves.ExcitationForce`), the IRF weights of the convolution
   (:meth:`~fmus.hydro.radiation.RadiationMemory._fast_weights`: one product, or the
   near weights and the spectrum of the FFT block scheme) or the discrete state-space
-  matrices (:meth:`~fmus.hydro.state_space.StateSpaceRadiation.discretise`), and
-  A_inf, C of the hydro-side variant.
+  matrices (:meth:`~fmus.hydro.state_space.StateSpaceRadiation.discretise`),
+  A_inf, C of the hydro-side variant, and at forward speed B_inf, C_inf of the U-terms
+  (the SPEED operation steps their state as :meth:`~fmus.hydro.radiation.HydroModel.advance`).
 
 Nothing of the physics is computed here; the C side multiplies.
 """
@@ -167,10 +168,6 @@ def lower_hydro(slave, h: float) -> tuple[Program, dict]:
         raise NativeError("froude_krylov = 1 (nonlinear Froude-Krylov on the wetted hull) "
                           "has no native FMU: use the Python FMU (--fmus python)")
     model = slave.model
-    if getattr(model, "B_inf", None) is not None:
-        raise NativeError("a Hydro FMU at forward speed (the U-terms B_inf v, C_inf x, "
-                          "docs/forward-speed.md) has no native FMU: use the Python FMU "
-                          "(--fmus python)")
     n = slave.n
     prog = Program()
     v = prog.reg("v", slave.v)
@@ -183,6 +180,14 @@ def lower_hydro(slave, h: float) -> tuple[Program, dict]:
     exc, rad, tot = y, y + n + 1, y + 2 * n + 1
     mem = model.memory
     side = bool(model.hydro_side)
+    speed = model.B_inf is not None
+    if speed:
+        # the U-terms' state (HydroModel.advance): x the integral of the held velocities,
+        # v_end the velocity extrapolated to the step's end, the last step mean and its step
+        sp_x = prog.reg("speed_x", model._x)
+        sp_v = prog.reg("speed_v_end", model._v)
+        sp_vm = prog.reg("speed_v_mean", model._v_mean)
+        sp_hm = prog.reg("speed_h_mean", [model._h_mean])
 
     ex = model.excitation
     if ex is not None:
@@ -206,6 +211,11 @@ def lower_hydro(slave, h: float) -> tuple[Program, dict]:
                 rot if step else -1, phasors, wave_count if step else -1, WAVE_ANCHOR)
 
     def finish(sec, with_side=True):
+        if speed and with_side:     # ((F_mem - B_inf v_end) - C_inf x): HydroModel._update
+            prog.gemv(sec, model.B_inf, sp_v, tmp)
+            prog.op(sec, "SUB", n, rad, tmp, rad)
+            prog.gemv(sec, model.C_inf, sp_x, tmp)
+            prog.op(sec, "SUB", n, rad, tmp, rad)
         if side and with_side:      # (F_mem - A_inf a) - C w: the order of the Python model
             prog.gemv(sec, model.A_inf, a, tmp)
             prog.op(sec, "SUB", n, rad, tmp, rad)
@@ -217,7 +227,7 @@ def lower_hydro(slave, h: float) -> tuple[Program, dict]:
 
     prog.op("init", "SETTIME", t)
     wave("init")
-    finish("init", with_side=False)      # F_rad = 0: no history, w = a = 0 at the start
+    finish("init", with_side=False)      # F_rad = 0: no history, w = a = x = v = 0 at the start
     prog.check("step", n, v, "v", False)
     if side:
         prog.check("step", n, w, "w", False)
@@ -261,6 +271,8 @@ def lower_hydro(slave, h: float) -> tuple[Program, dict]:
             prog.n_work = 4 * (N // 2 + 1) * n + 4 * N
         else:
             prog.op("step", "CONV", n, C, prog.const(W, column_major=True), ring, pos, rad)
+    if speed:
+        prog.op("step", "SPEED", n, v, sp_vm, sp_hm, sp_x, sp_v)
     prog.op("step", "TIME", t)
     wave("step")
     finish("step")

@@ -45,6 +45,7 @@ OPS = {
     "BAND": (13, "r d0(k) up(k) lo(k) src dst"),
     "CHECKF": (14, "n src name output"),
     "CHECKL": (15, "n src limit"),
+    "SPEED": (16, "n v v_mean h_mean x v_end"),  # x += h v, v_end: v extrapolated to the end
 }
 #: variable kinds and types of the runtime
 V_INPUT, V_OUTPUT, V_FIXED, V_TUNABLE, V_CALC = range(5)
@@ -228,4 +229,6 @@ def step_operations(blob: bytes) -> float:
             ops += 5.0 * o[1]
         elif name in ("ADD", "SUB", "ADDK", "NEG", "CHECKF", "CHECKL"):
             ops += float(o[1])
+        elif name == "SPEED":
+            ops += 5.0 * o[1]
     return ops

@@ -12,7 +12,7 @@
  * (r(t) sum_k [cos th_k, sin th_k] coef_k), RING (push into a doubled ring), CONV (direct
  * FIR on the ring window), CONVB (the FIR in blocks: far parts by FFT correlation, near
  * parts by a product), BAND (tridiagonal product), CHECKF (finite), CHECKL (max |x| <=
- * limit).  Compiled with fmpy's FMI 2 headers; C99, libm only.
+ * limit), SPEED (the held velocity integrated, and extrapolated to the step's end).  Compiled with fmpy's FMI 2 headers; C99, libm only.
  */
 #include <math.h>
 #include <stdint.h>
@@ -26,7 +26,7 @@
 #define TIME_TOLERANCE 1e-9
 
 enum { OP_GEMV = 1, OP_COPY, OP_ADD, OP_SUB, OP_ADDK, OP_NEG, OP_TIME, OP_SETTIME, OP_WAVE,
-       OP_RING, OP_CONV, OP_CONVB, OP_BAND, OP_CHECKF, OP_CHECKL };
+       OP_RING, OP_CONV, OP_CONVB, OP_BAND, OP_CHECKF, OP_CHECKL, OP_SPEED };
 /* variable kinds */
 enum { V_INPUT = 0, V_OUTPUT = 1, V_FIXED = 2, V_TUNABLE = 3, V_CALC = 4 };
 enum { T_REAL = 0, T_INT = 1, T_BOOL = 2 };
@@ -546,6 +546,24 @@ static int run(Model *m, const int64_t *ops, int64_t nops, double h, double t_no
             for (int64_t i = 0; i < r; i++) y[i] = d0[i] * s[i];
             for (int64_t i = 0; i + 1 < r; i++) y[i] += up[i] * s[i + 1];
             for (int64_t i = 1; i < r; i++) y[i] += lo[i - 1] * s[i - 1];
+            break;
+        }
+        case OP_SPEED: {  /* n, v, v_mean, h_mean, x, v_end: x += h v; v_end = v + (v -
+                           * v_mean) h / 2 / gap, gap = (h_mean (or h) + h) / 2 the distance
+                           * of the two step means; then v_mean = v, h_mean = h (the
+                           * floating-point operations of fmus.hydro.radiation.HydroModel.advance
+                           * in its order) */
+            const int64_t n = o[1];
+            const double *v = x + o[2];
+            double *vm = x + o[3], *hm = x + o[4], *xi = x + o[5], *ve = x + o[6];
+            const double gap = 0.5 * ((*hm != 0.0 ? *hm : h) + h);
+            const double f = 0.5 * h / gap;
+            for (int64_t i = 0; i < n; i++) {
+                ve[i] = v[i] + (v[i] - vm[i]) * f;
+                vm[i] = v[i];
+            }
+            *hm = h;
+            for (int64_t i = 0; i < n; i++) xi[i] += h * v[i];
             break;
         }
         case OP_CHECKF: { /* n, src, name, is_output */
