@@ -36,8 +36,12 @@ def _matrices(ds, name, *dims):
     return ds[name].transpose(*dims).values
 
 
-def interpolate_excitation(ds: xr.Dataset, omega: float, heading: float) -> np.ndarray:
-    """Complex excitation X(omega, heading) per influenced dof, linear in omega."""
+def interpolate_excitation(ds: xr.Dataset, omega: float, heading: float,
+                           kind: str = "linear") -> np.ndarray:
+    """Complex excitation X(omega, heading) per influenced dof, linear in omega (as the
+    Hydro FMU), or with ``kind="cubic"`` a cubic spline through the database's frequencies
+    (``scipy.interpolate.CubicSpline``, not-a-knot): the difference of the two estimates
+    the linear interpolation's error (:func:`hydroelastic.studies.checks.check_interpolation`)."""
     om = ds["omega"].values
     if not (om.min() - 1e-12 <= omega <= om.max() + 1e-12):
         raise ValueError(f"wave frequency {omega:.6g} rad/s is outside the database range "
@@ -50,6 +54,9 @@ def interpolate_excitation(ds: xr.Dataset, omega: float, heading: float) -> np.n
     X = ds["excitation_force"].isel(wave_direction=k).transpose("omega", "influenced_dof").values
     order = np.argsort(om)
     om, X = om[order], X[order]
+    if kind == "cubic" and om.size >= 4:
+        from scipy.interpolate import CubicSpline
+        return CubicSpline(om, X, axis=0)(omega)
     return np.array([np.interp(omega, om, X[:, i].real) + 1j * np.interp(omega, om, X[:, i].imag)
                      for i in range(X.shape[1])])
 
@@ -105,12 +112,14 @@ def radiation_coefficients(ds: xr.Dataset, omega: float, radiation: str = "irf",
 
 def response(case, structure: str, database: xr.Dataset, omegas, *, heading=math.pi,
              amplitude=None, radiation="irf", memory_time=None, structure_model=None,
-             added_mass_on_structure=True) -> xr.Dataset:
+             added_mass_on_structure=True, cubic_excitation: bool = False) -> xr.Dataset:
     """Steady harmonic response of the coupled system at each wave frequency.
 
     Returns an xarray Dataset over ``omega`` with complex amplitudes: ``heave``
     (m, at x_G), ``pitch`` (rad), ``w`` (interface dofs), ``bending_moment`` and
-    ``shear_force`` (per ``x_section``), plus ``lambda_over_L``.
+    ``shear_force`` (per ``x_section``), plus ``lambda_over_L``; with
+    ``cubic_excitation`` also ``bending_moment_cubic``, the VBM with the excitation
+    interpolated by a cubic spline (:func:`interpolate_excitation`).
     """
     case = resolve(case)
     amplitude = case.wave_amplitude if amplitude is None else amplitude
@@ -127,7 +136,7 @@ def response(case, structure: str, database: xr.Dataset, omegas, *, heading=math
     n_s = len(model.x_sections)
     out = {k: np.zeros((len(omegas),) + s, complex) for k, s in
            (("heave", ()), ("pitch", ()), ("w", (model.n_dof,)),
-            ("bending_moment", (n_s,)), ("shear_force", (n_s,)))}
+            ("bending_moment", (n_s,)), ("shear_force", (n_s,)), ("cubic", (n_s,)))}
     # the IRF transposed once for all frequencies (a copy of ~nt n^2 values each)
     irf = _irf_terms(database, memory_time) if radiation == "irf" else None
     for k, om in enumerate(omegas):
@@ -147,6 +156,10 @@ def response(case, structure: str, database: xr.Dataset, omegas, *, heading=math
         out["w"][k] = r["w"]
         out["bending_moment"][k] = r["M"]
         out["shear_force"][k] = r["V"]
+        if cubic_excitation:
+            X3 = interpolate_excitation(database, om, heading, kind="cubic")
+            out["cubic"][k] = model.frequency_response(om_e, amplitude * X3, added_mass=A,
+                                                       damping=B)["M"]
     from .dispersion import wavelength_from_frequency
     lol = [wavelength_from_frequency(om, case.g, case.depth) / case.length for om in omegas]
     ds = xr.Dataset(
@@ -156,7 +169,9 @@ def response(case, structure: str, database: xr.Dataset, omegas, *, heading=math
          "shear_force": (("omega", "x_section"), out["shear_force"]),
          "lambda_over_L": ("omega", np.array(lol)),
          "encounter_omega": ("omega", np.array([case.encounter_frequency(om, heading)
-                                                for om in omegas]))},
+                                                for om in omegas])),
+         **({"bending_moment_cubic": (("omega", "x_section"), out["cubic"])}
+            if cubic_excitation else {})},
         coords={"omega": omegas, "x_section": np.asarray(model.x_sections)},
         attrs=dict(case=case.name, structure=structure, wave_amplitude=amplitude,
                    heading=heading, radiation=radiation, memory_time=memory_time,

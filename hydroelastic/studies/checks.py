@@ -270,3 +270,39 @@ def check_truncation(case, omegas, where: str = "") -> dict:
                     "(%.4g rad/s): the modal model has no mode above the excitation; raise "
                     "structure.n_elastic_modes or use --structure fem", where, max(omegas), top)
     return worst
+
+
+#: above this estimated error of the VBM (fraction of its peak along the hull) from the
+#: database's linear interpolation of the excitation, a warning
+INTERPOLATION_TOLERANCE = 0.01
+
+
+def check_interpolation(case, fd, database, where: str = "") -> tuple:
+    """Warn when the excitation's linear interpolation between the database's frequencies
+    (the Hydro FMU's and the frequency domain's) moves the VBM by more than
+    :data:`INTERPOLATION_TOLERANCE` of its peak.
+
+    The estimate is the VBM's change, max over the sections of |M_cubic - M_linear| over
+    max |M_linear|, when the excitation is interpolated by a cubic spline instead
+    (``fd``: :func:`hydroelastic.frequency_domain.response` with ``cubic_excitation``):
+    a rotating phasor X ~ exp(-i omega tau) interpolated linearly loses 1 - cos(tau
+    d_omega / 2) of its length between two frequencies d_omega apart, the spline
+    O(d_omega^4).  Measured on issc_6750teu's coarse database (0.107 rad/s apart): the
+    estimate 3.6 / 6.4 % at lambda/L 1 / 1.25 against 3.8 / 7.6 % from a database solved
+    at those wave frequencies (docs/hydro.md).  Returns (largest estimate, its omega)."""
+    M = np.abs(fd["bending_moment"].values)
+    d = np.abs(fd["bending_moment_cubic"].values - fd["bending_moment"].values)
+    peak = M.max(axis=1)
+    est = np.where(peak > 0, d.max(axis=1) / np.where(peak > 0, peak, 1.0), 0.0)
+    i = int(np.argmax(est))
+    omega = float(fd["omega"].values[i])
+    if est[i] > INTERPOLATION_TOLERANCE:
+        grid = np.sort(database["omega"].values)
+        k = int(np.clip(np.searchsorted(grid, omega), 1, grid.size - 1))
+        LOG.warning("%sthe wave excitation is interpolated linearly between the database's "
+                    "frequencies %.4g and %.4g rad/s: the VBM at omega = %.4g rad/s "
+                    "(lambda/L %.3g) may be off by an estimated %.1f%% of its peak (linear vs "
+                    "cubic interpolation); a database with more frequencies (hydro.n_omega, "
+                    "or without --coarse) removes it", where, grid[k - 1], grid[k], omega,
+                    float(fd["lambda_over_L"].values[i]), 100 * est[i])
+    return float(est[i]), omega

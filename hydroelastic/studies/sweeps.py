@@ -25,7 +25,7 @@ from ..structure import wet_structure
 from ..frequency_domain import response
 from ..results import deflection_points, section_tag
 from ..schemes import RUN_SCHEMES, scheme
-from .checks import check_run
+from .checks import check_interpolation, check_run
 from .journal import point_key
 from .pool import one_blas_thread, run_jobs
 from .prepare import prepare
@@ -127,7 +127,9 @@ def _rao_points(case, structures, lambdas, omegas, prepared, dt, periods, proces
         check_run(case, s, p.database, omegas, dt, periods, "gauss-seidel")
         fd = response(case, s, p.database, omegas,
                       amplitude=case.wave_amplitude if per_unit is None else 1.0,
-                      structure_model=wet_structure(case, s, p.database))
+                      structure_model=wet_structure(case, s, p.database),
+                      cubic_excitation=True)
+        check_interpolation(case, fd, p.database, f"{s}: ")
         refs[s] = fd
     jobs = [(case, s, lol, dt, periods, radiation, build_dir, coarse, amp, xw)
             for s in structures for lol in lambdas]
