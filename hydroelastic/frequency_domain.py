@@ -54,7 +54,7 @@ def interpolate_excitation(ds: xr.Dataset, omega: float, heading: float,
     X = ds["excitation_force"].isel(wave_direction=k).transpose("omega", "influenced_dof").values
     order = np.argsort(om)
     om, X = om[order], X[order]
-    if kind == "cubic" and om.size >= 4:
+    if kind == "cubic" and om.size >= 3:         # (3 points: the parabola through them)
         from scipy.interpolate import CubicSpline
         return CubicSpline(om, X, axis=0)(omega)
     return np.array([np.interp(omega, om, X[:, i].real) + 1j * np.interp(omega, om, X[:, i].imag)

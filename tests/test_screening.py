@@ -85,7 +85,7 @@ def test_screen_runs_the_cells_that_make_the_value(tmp_path, capsys):
                "--no-figures"]
     assert main(lt_argv) == 0
     text = capsys.readouterr().out
-    assert "screen 0.9: 2 of 6 cells" in text and "sea-states --scatter" in text
+    assert "screen 0.9: 2 of 6 cells" in text and "hydroelastic sea-states --case" in text
     cells = list(read_csv_rows(out / "long_term_cells.csv"))
     share = np.array([float(c["contribution"]) for c in cells])
     picked = [c["name"] for c in cells if c["screened"] == "1"]
@@ -124,10 +124,38 @@ def test_screen_runs_the_cells_that_make_the_value(tmp_path, capsys):
         q1 = 1 / mix.cycles(1.0)
         assert float(rv[1][f"value_{side}"]) == pytest.approx(mix.value(q1), rel=1e-8)
     assert rv[0]["time_domain_cells"] == "2"
+    # a screen of other records, or other options, is refused; a run without --screen
+    # leaves no screened table of before beside its own, and names the screened folder
+    assert main([("500" if a == "400" else a) for a in lt_argv] + ["--sea-states",
+                                                                   str(ss)]) == 2
+    assert "the screen asks 1 of 500 s" in capsys.readouterr().err
+    plain = [a for a in lt_argv if a not in ("--screen", "0.9", "--screen-duration", "400")]
+    assert main(plain + ["--sea-states", str(ss)]) == 0
+    assert not (out / "return_values_screened.csv").exists()
+    assert not (out / "screened_sea_states.csv").exists()
+    assert (out / "return_values_td.csv").exists()
+    assert main(lt_argv) == 0 and not (out / "return_values_td.csv").exists()
+    for bad, words in ((["--screen-seeds", "51"], "allowed 1-50"),
+                       (["--screen-duration", "50"], "need 106.6-")):
+        assert main(lt_argv + bad) == 2
+        assert words in capsys.readouterr().err
     # a folder without one of the screened cells: one line naming it and the command
-    (ss / "sea_states.jsonl").write_text((ss / "sea_states.jsonl").read_text()
-                                         .splitlines()[0] + "\n")
+    journal = (ss / "sea_states.jsonl").read_text().splitlines()   # (pool order: any)
+    (ss / "sea_states.jsonl").write_text("".join(
+        line + "\n" for line in journal if '"name": "c0005"' not in line))
     assert main(lt_argv + ["--sea-states", str(ss)]) == 2
     err = capsys.readouterr().err
     assert "the screened sea state 'c0005'" in err and "--resume" in err
+    assert "sea-states --case paper_barge --scatter" in err and "--structure modal" in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_screened_names_and_seeds_stay_those_of_the_cells():
+    cells = [dict(name=n, Hs=2.0, Tp=9.0, heading_deg=180.0, p=0.25) for n in
+             ("A", "a", "x y", "ok")]
+    rows = screening.sea_state_rows(cells, [3, 0], 3600.0, n_seeds=2)
+    assert [r["name"] for r in rows] == ["ok", "A"]            # their own names
+    assert [r["seed"] for r in rows] == [7, 1]                 # from the index, not the rank
+    rows = screening.sea_state_rows(cells, [2, 1, 0], 3600.0, speed_kn=12.0)
+    assert [r["name"] for r in rows] == ["cell00002", "cell00001", "cell00000"]
+    assert {r["speed_kn"] for r in rows} == {12.0}             # the case's speed written

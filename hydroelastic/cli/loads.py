@@ -220,6 +220,7 @@ def cmd_long_term(args) -> int:
     t0 = time.perf_counter()
     transfers = _transfers(case, args.structure, cells)
     _check_energy(args, cells, transfers)
+    screen_cli.remove_stale(out, screen, args.sea_states)
     journal = Journal(out / "long_term.jsonl", resume=args.resume)
     mom = _cell_moments(args, case, cells, q, [j], transfers, journal)
     m0 = np.array([r["m"]["0"][0] for r in mom])
@@ -248,7 +249,7 @@ def cmd_long_term(args) -> int:
         shares = np.zeros((len(values), len(cells)))
         for k, v in enumerate(values):
             shares[k, keep] = lt.contributions(v[3])
-        chosen, rows = screen_cli.write_screen(args, out, cells, shares, screen)
+        chosen, rows = screen_cli.write_screen(args, out, case, cells, shares, screen)
     _write_long_term(out, case, cells, m0, nu, frac, p, share, values, x_grid, Q, anchor,
                      q, j, report, chosen)
     marks = [(lab, pr, v) for lab, pr, _, v in values]
@@ -390,10 +391,10 @@ def _print_screen(args, cells, shares, chosen, rows, fraction, values) -> None:
           f"the spectral exceedance ({len(rows) * args.screen_seeds} records, {hours:.3g} h "
           f"of sea); wrote {args.out}/{SCREEN_FILE}")
     if not args.sea_states:
-        print(f"run them: hydroelastic sea-states --scatter {args.out}/{SCREEN_FILE} "
-              f"--structure {args.structure} --out {args.out}/sea_states [--froude-krylov "
-              f"nonlinear] [--slamming]; then this command again with --sea-states "
-              f"{args.out}/sea_states")
+        from .screen import command
+        print(f"run them: {command(args)} --out {args.out}/sea_states [--froude-krylov "
+              f"nonlinear] [--slamming] [--fmus native]; then this command again with "
+              f"--sea-states {args.out}/sea_states")
 
 
 def cmd_fatigue(args) -> int:

@@ -23,7 +23,8 @@ def add_screen(p) -> None:
     p.add_argument("--screen", default=None, metavar="F",
                    help="screen the diagram for the time domain: write OUT/"
                         f"{SCREEN_FILE}, the fewest cells carrying the share F (0-1] of the "
-                        "spectral exceedance at the first level (run it with sea-states); "
+                        "spectral exceedance at every level (their union; run it with "
+                        "sea-states); "
                         "with --sea-states the long term of those records mixed with the "
                         "other cells' spectral laws")
     p.add_argument("--screen-duration", type=positive_float, default=None,
@@ -43,9 +44,48 @@ def screen_fraction(args):
             raise ValueError(f"{' and '.join(given)}: only with --screen F (the screen's "
                              f"sea states)")
         return None
+    from ..studies.sea_states import MAX_SEEDS
     args.screen_duration = 10800.0 if args.screen_duration is None else args.screen_duration
     args.screen_seeds = 1 if args.screen_seeds is None else args.screen_seeds
+    if args.screen_seeds > MAX_SEEDS:
+        raise ValueError(f"--screen-seeds {args.screen_seeds}: allowed 1-{MAX_SEEDS} (the "
+                         f"seeds of a sea-states row)")
     return screening.check_fraction(args.screen)
+
+
+def command(args, what: str = "sea-states") -> str:
+    """The ``sea-states`` command of the screen file for this long term's ship."""
+    ship = "" if args.case is None else f" --case {args.case}"
+    return (f"hydroelastic sea-states{ship} --scatter {Path(args.out) / SCREEN_FILE} "
+            f"--structure {args.structure}")
+
+
+def _check_durations(rows, case) -> None:
+    """The screen's records are long enough for sea-states (ramp 2 Tp, statistics from
+    4 Tp, ten steps of Tp / 50) and not beyond its step limit: a ValueError names the
+    longest / shortest Tp and the durations allowed."""
+    from ..studies.checks import MAX_STEPS
+    if not rows:
+        return
+    d = rows[0]["duration_s"]
+    lo = 8.2 * max(r["Tp"] for r in rows)
+    hi = MAX_STEPS * min(r["Tp"] for r in rows) / 50
+    if not lo <= d <= hi:
+        raise ValueError(f"--screen-duration {d:g}: the screened sea states (Tp "
+                         f"{min(r['Tp'] for r in rows):g}-{max(r['Tp'] for r in rows):g} s) "
+                         f"need {lo:.4g}-{hi:.4g} s (at least 8.2 Tp: the ramp and the "
+                         f"statistics; at most {MAX_STEPS} steps of Tp / 50)")
+
+
+def remove_stale(out: Path, screen, sea_states) -> None:
+    """The files of an earlier long term in OUT that this one will not write again (a
+    screen file without --screen, a screened or time-domain table without --sea-states):
+    no result of other options is left beside this run's."""
+    stale = ([SCREEN_FILE] if screen is None else []) + (
+        ["return_values_screened.csv", "return_values_td.csv"] if not sea_states else
+        ["return_values_td.csv"] if screen is not None else ["return_values_screened.csv"])
+    for name in stale:
+        (out / name).unlink(missing_ok=True)
 
 
 def time_domain_fits(folder: Path, q: str, x: float) -> dict:
@@ -76,7 +116,8 @@ def time_domain_fits(folder: Path, q: str, x: float) -> dict:
         if g not in records:
             continue
         mean = lambda c: float(np.mean([float(r[c]) for r in rs]))
-        fit = dict(nu=mean("td_upcrossing_rate_hz"), occurrences=float(
+        fit = dict(nu=mean("td_upcrossing_rate_hz"), n_peaks=int(min(
+            float(r.get("td_n_peaks") or 0) for r in rs)), occurrences=float(
             records[g][0].get("occurrences", 1.0)), row=records[g][0], key=records[g][1])
         for side in ("pos", "neg"):
             fit[f"shape_{side}"] = mean(f"td_weibull_shape_{side}")
@@ -100,6 +141,12 @@ def time_domain_long_term(folder, case, q, j, levels, report, out, at_sea) -> li
     from ..loads import long_term
     x = case.x_sections[j]
     fits = time_domain_fits(Path(folder), q, x)
+    screened = [g for g, f in fits.items() if SCREEN_FILE in str(f["row"].get("row", ""))]
+    if screened:
+        LOG.warning("--sea-states %s holds the sea states of a screen (%s): their time-domain "
+                    "long term alone (return_values_td.csv) stands for %.3g of the diagram's "
+                    "probability; give --screen F to mix them with the other cells' spectral "
+                    "laws", folder, SCREEN_FILE, sum(fits[g]["occurrences"] for g in screened))
     names = [g for g, f in fits.items() if f["occurrences"] > 0]
     if not names:
         raise ValueError(f"--sea-states {str(folder)!r}: the sea states' occurrences sum to 0")
@@ -120,18 +167,22 @@ def time_domain_long_term(folder, case, q, j, levels, report, out, at_sea) -> li
     return res
 
 
-def write_screen(args, out: Path, cells, shares, fraction: float) -> tuple:
+def write_screen(args, out: Path, case, cells, shares, fraction: float) -> tuple:
     """The screened cells (indices, largest contribution first; ``shares``: the cells'
     contributions at each design level) and their ``sea-states`` rows, written to
-    ``OUT/screened_sea_states.csv``."""
+    ``OUT/screened_sea_states.csv`` (each cell's speed in it: the file runs as it is)."""
     from ..loads import screening
+    from ..operation import KNOT
     chosen = screening.choose_levels(shares, fraction)
-    rows = screening.sea_state_rows(cells, chosen, args.screen_duration, args.screen_seeds)
+    U = float(case.forward_speed)
+    rows = screening.sea_state_rows(cells, chosen, args.screen_duration, args.screen_seeds,
+                                    speed_kn=U / KNOT if U > 0 else None)
+    _check_durations(rows, case)
     screening.write_sea_states(out / SCREEN_FILE, rows)
     return chosen, rows
 
 
-def _matching(folder, fits, case, structure, cells, chosen, rows, screen_file) -> dict:
+def _matching(folder, fits, case, structure, cells, chosen, rows, hint) -> dict:
     """{cell index: fit} of the screened cells' records in the folder; a ValueError names
     the first screened cell without its record, or a record of another sea state, ship
     or structure."""
@@ -144,9 +195,8 @@ def _matching(folder, fits, case, structure, cells, chosen, rows, screen_file) -
         if f is None:
             raise ValueError(f"{shown}: the screened sea state {r['name']!r} (Hs {r['Hs']:g} m, "
                              f"Tp {r['Tp']:g} s, heading {r['heading_deg']:g}) has no finished "
-                             f"record there; run: hydroelastic sea-states --scatter "
-                             f"{screen_file} --out {folder} "
-                             f"--resume")
+                             f"record there; run: {hint} --out {folder} --resume (with the "
+                             f"loads options of its first run)")
         rec, key = f["row"], f["key"]
         same = all(abs(float(rec.get(c, math.nan)) - float(r[c])) <= 1e-9 * max(1.0, abs(
             float(r[c]))) for c in ("Hs", "Tp", "heading_deg", "gamma")) and \
@@ -159,6 +209,12 @@ def _matching(folder, fits, case, structure, cells, chosen, rows, screen_file) -
                              f"{r['Tp']:g} s, heading {rec.get('heading_deg')} / "
                              f"{r['heading_deg']:g}); give the folder of a sea-states run of "
                              f"{SCREEN_FILE}")
+        if (float(rec.get("duration_s", math.nan)) != r["duration_s"]
+                or int(rec.get("n_seeds", 1)) != r["n_seeds"]):
+            raise ValueError(f"{shown}: sea state {r['name']!r} has {rec.get('n_seeds', 1)} "
+                             f"record(s) of {rec.get('duration_s')} s, the screen asks "
+                             f"{r['n_seeds']} of {r['duration_s']:g} s; give the --screen-"
+                             f"duration and --screen-seeds of the screen that was run")
         if rec.get("structure", structure) != structure:
             raise ValueError(f"{shown}: sea state {r['name']!r} was run with --structure "
                              f"{rec.get('structure')}, this long term is --structure "
@@ -183,7 +239,7 @@ def screened_long_term(args, case, out: Path, cells, p, nu, m0, values, chosen, 
     folder = Path(args.sea_states)
     x = case.x_sections[j]
     td = _matching(folder, time_domain_fits(folder, q, x), case, args.structure, cells,
-                   chosen, rows, out / SCREEN_FILE)
+                   chosen, rows, command(args))
     lts = screening.screened_long_term(p, nu, m0, td)
     res, worst = [], 0.0
     for lab, pr, _, spectral in values:
@@ -202,9 +258,13 @@ def screened_long_term(args, case, out: Path, cells, p, nu, m0, values, chosen, 
     report.write_table(out / "return_values_screened.csv", res, list(res[0]),
                        "N m" if q == "M" else "N")
     if worst > 1 - fraction + screening.SHARE_MARGIN:
+        peaks = min(f["n_peaks"] for f in td.values()) if td else 0
         LOG.warning("--screen %g: the cells left in the frequency domain carry %.1f %% of the "
                     "long-term exceedance at the screened value (the screen allowed %.1f %% "
-                    "at the spectral value): the time domain moved the design value into "
-                    "cells not run; screen a larger share", fraction, 100 * worst,
-                    100 * (1 - fraction))
+                    "at the spectral value): the records' fitted tails are lighter than the "
+                    "spectral ones, either the time domain's physics or records too short "
+                    "for their tails (fits of %s peaks extrapolated to %.3g per cycle); "
+                    "longer records (--screen-duration, --screen-seeds) or a larger --screen",
+                    fraction, 100 * worst, 100 * (1 - fraction), peaks or "few",
+                    min(r["probability_per_cycle"] for r in res))
     return res

@@ -68,7 +68,7 @@ def choose(share, fraction: float) -> np.ndarray:
     share = np.asarray(share, float)
     order = np.argsort(-share, kind="stable")
     order = order[share[order] > 0]
-    if order.size == 0:
+    if order.size == 0 or fraction >= 1:
         return order
     total = np.cumsum(share[order])
     n = int(np.searchsorted(total, fraction * total[-1] * (1 - 1e-12))) + 1
@@ -90,17 +90,29 @@ def sea_state_name(cell, k: int) -> str:
     return name if _NAME.fullmatch(name) else f"cell{k:05d}"
 
 
-def sea_state_rows(cells, chosen, duration_s: float, n_seeds: int = 1) -> list[dict]:
+def sea_state_rows(cells, chosen, duration_s: float, n_seeds: int = 1,
+                   speed_kn: float | None = None) -> list[dict]:
     """The ``sea-states`` scatter rows of the chosen cells: their spectrum, heading and
-    speed, ``occurrences`` = the cell's probability p_i, seeds 1, 2, ... by rank."""
+    speed (``speed_kn``, the case's speed, for a cell without its own; None at rest),
+    ``occurrences`` = the cell's probability p_i, seeds from the cell's index in the
+    diagram (1 + i n_seeds: the same records whatever the screen keeps, so a wider
+    screen resumes the finished ones).  The cells' names, or ``cell<i>`` for all when
+    one is not a sea-state name or two would be one file."""
+    from ..studies.sea_states import check_names, expand_seeds
     rows = []
-    for rank, i in enumerate(chosen):
-        c = cells[int(i)]
-        rows.append(dict(name=sea_state_name(c, int(i)), Hs=c["Hs"], Tp=c["Tp"],
+    for i in (int(i) for i in chosen):
+        c = cells[i]
+        own = c.get("speed_kn")
+        rows.append(dict(name=sea_state_name(c, i), Hs=c["Hs"], Tp=c["Tp"],
                          gamma=c.get("gamma", 3.3), spectrum=c.get("spectrum", "jonswap"),
-                         heading_deg=c["heading_deg"], speed_kn=c.get("speed_kn"),
-                         duration_s=float(duration_s), seed=1 + rank * n_seeds,
+                         heading_deg=c["heading_deg"], speed_kn=speed_kn if own is None
+                         else own, duration_s=float(duration_s), seed=1 + i * n_seeds,
                          n_seeds=int(n_seeds), occurrences=c["p"]))
+    try:
+        check_names(expand_seeds(rows))
+    except ValueError:
+        for i, r in zip(chosen, rows):
+            r["name"] = f"cell{int(i):05d}"
     return rows
 
 

@@ -288,8 +288,13 @@ def check_interpolation(case, fd, database, where: str = "") -> tuple:
     a rotating phasor X ~ exp(-i omega tau) interpolated linearly loses 1 - cos(tau
     d_omega / 2) of its length between two frequencies d_omega apart, the spline
     O(d_omega^4).  Measured on issc_6750teu's coarse database (0.107 rad/s apart): the
-    estimate 3.6 / 6.4 % at lambda/L 1 / 1.25 against 3.8 / 7.6 % from a database solved
-    at those wave frequencies (docs/hydro.md).  Returns (largest estimate, its omega)."""
+    estimate 3.8 / 6.5 % at lambda/L 1 / 1.25 against 3.8 / 7.6 % from a database solved
+    at those wave frequencies (docs/hydro.md).  Returns (largest estimate, its omega);
+    with fewer than 3 database frequencies no estimate (NaN, logged)."""
+    if database["omega"].size < 3:
+        LOG.info("%sthe excitation's interpolation error is not estimated: the database has "
+                 "%d frequencies (a spline needs 3)", where, database["omega"].size)
+        return math.nan, float(fd["omega"].values[0])
     M = np.abs(fd["bending_moment"].values)
     d = np.abs(fd["bending_moment_cubic"].values - fd["bending_moment"].values)
     peak = M.max(axis=1)
