@@ -36,16 +36,14 @@ def _matrices(ds, name, *dims):
     return ds[name].transpose(*dims).values
 
 
-def interpolate_excitation(ds: xr.Dataset, omega: float, heading: float,
-                           kind: str = "linear") -> np.ndarray:
-    """Complex excitation X(omega, heading) per influenced dof, linear in omega (as the
-    Hydro FMU), or with ``kind="cubic"`` a cubic spline through the database's frequencies
-    (``scipy.interpolate.CubicSpline``, not-a-knot): the difference of the two estimates
-    the linear interpolation's error (:func:`hydroelastic.studies.checks.check_interpolation`)."""
+def excitation_interpolant(ds: xr.Dataset, heading: float, kind: str = "linear"):
+    """omega -> complex excitation X(omega, heading) per influenced dof, linear in omega
+    (as the Hydro FMU), or with ``kind="cubic"`` a cubic spline through the database's
+    frequencies (``scipy.interpolate.CubicSpline``, not-a-knot; 3 points: the parabola
+    through them): the difference of the two estimates the linear interpolation's error
+    (:func:`hydroelastic.studies.checks.check_interpolation`).  The table (and the
+    spline) are taken once; the call refuses a frequency outside the database."""
     om = ds["omega"].values
-    if not (om.min() - 1e-12 <= omega <= om.max() + 1e-12):
-        raise ValueError(f"wave frequency {omega:.6g} rad/s is outside the database range "
-                         f"[{om.min():.6g}, {om.max():.6g}] rad/s (no extrapolation)")
     headings = ds["wave_direction"].values
     k = int(np.argmin(np.abs(np.angle(np.exp(1j * (headings - heading))))))
     if abs(np.angle(np.exp(1j * (headings[k] - heading)))) > 1e-6:
@@ -54,11 +52,26 @@ def interpolate_excitation(ds: xr.Dataset, omega: float, heading: float,
     X = ds["excitation_force"].isel(wave_direction=k).transpose("omega", "influenced_dof").values
     order = np.argsort(om)
     om, X = om[order], X[order]
-    if kind == "cubic" and om.size >= 3:         # (3 points: the parabola through them)
+    spline = None
+    if kind == "cubic" and om.size >= 3:
         from scipy.interpolate import CubicSpline
-        return CubicSpline(om, X, axis=0)(omega)
-    return np.array([np.interp(omega, om, X[:, i].real) + 1j * np.interp(omega, om, X[:, i].imag)
-                     for i in range(X.shape[1])])
+        spline = CubicSpline(om, X, axis=0)
+
+    def at(omega: float) -> np.ndarray:
+        if not (om.min() - 1e-12 <= omega <= om.max() + 1e-12):
+            raise ValueError(f"wave frequency {omega:.6g} rad/s is outside the database "
+                             f"range [{om.min():.6g}, {om.max():.6g}] rad/s (no extrapolation)")
+        if spline is not None:
+            return spline(omega)
+        return np.array([np.interp(omega, om, X[:, i].real) + 1j * np.interp(
+            omega, om, X[:, i].imag) for i in range(X.shape[1])])
+    return at
+
+
+def interpolate_excitation(ds: xr.Dataset, omega: float, heading: float,
+                           kind: str = "linear") -> np.ndarray:
+    """Complex excitation X(omega, heading) per influenced dof (:func:`excitation_interpolant`)."""
+    return excitation_interpolant(ds, heading, kind)(omega)
 
 
 def check_speed(case, database) -> None:
@@ -139,6 +152,8 @@ def response(case, structure: str, database: xr.Dataset, omegas, *, heading=math
             ("bending_moment", (n_s,)), ("shear_force", (n_s,)), ("cubic", (n_s,)))}
     # the IRF transposed once for all frequencies (a copy of ~nt n^2 values each)
     irf = _irf_terms(database, memory_time) if radiation == "irf" else None
+    excitation = excitation_interpolant(database, heading)       # (the table once)
+    cubic = excitation_interpolant(database, heading, "cubic") if cubic_excitation else None
     for k, om in enumerate(omegas):
         om_e = case.encounter_frequency(om, heading)
         if not om_e > 0:
@@ -149,17 +164,16 @@ def response(case, structure: str, database: xr.Dataset, omegas, *, heading=math
         A, B = radiation_coefficients(database, om_e, radiation, memory_time, irf)
         if added_mass_on_structure:
             A = A - A_inf
-        X = interpolate_excitation(database, om, heading)
+        X = excitation(om)
         r = model.frequency_response(om_e, amplitude * X, added_mass=A, damping=B)
         rigid = model.rigid_motion(r["q"])
         out["heave"][k], out["pitch"][k] = rigid[0], rigid[1]
         out["w"][k] = r["w"]
         out["bending_moment"][k] = r["M"]
         out["shear_force"][k] = r["V"]
-        if cubic_excitation:
-            X3 = interpolate_excitation(database, om, heading, kind="cubic")
-            out["cubic"][k] = model.frequency_response(om_e, amplitude * X3, added_mass=A,
-                                                       damping=B)["M"]
+        if cubic is not None:
+            out["cubic"][k] = model.frequency_response(om_e, amplitude * cubic(om),
+                                                       added_mass=A, damping=B)["M"]
     from .dispersion import wavelength_from_frequency
     lol = [wavelength_from_frequency(om, case.g, case.depth) / case.length for om in omegas]
     ds = xr.Dataset(

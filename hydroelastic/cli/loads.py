@@ -247,7 +247,8 @@ def cmd_long_term(args) -> int:
     chosen = rows = shares = None
     if screen is not None:              # every level's contributions: the union screened
         shares = np.zeros((len(values), len(cells)))
-        for k, v in enumerate(values):
+        shares[0] = share
+        for k, v in enumerate(values[1:], 1):
             shares[k, keep] = lt.contributions(v[3])
         chosen, rows = screen_cli.write_screen(args, out, case, cells, shares, screen)
     _write_long_term(out, case, cells, m0, nu, frac, p, share, values, x_grid, Q, anchor,
@@ -265,7 +266,7 @@ def cmd_long_term(args) -> int:
                                "long_term_contributions.png", label="share")
     _print_long_term(args, case, cells, values, anchor, unit, lt, frac, p, q, xl, t0)
     if screen is not None:
-        _print_screen(args, cells, shares, chosen, rows, screen, values)
+        screen_cli.print_screen(args, cells, shares, chosen, rows, screen, values)
     if args.sea_states and screen is not None:
         res = screen_cli.screened_long_term(args, case, out, cells, p, nu, m0, values, chosen,
                                             rows, q, j, screen, report)
@@ -380,21 +381,6 @@ def _print_long_term(args, case, cells, values, anchor, unit, lt, frac, p, q, xl
               f"~1e-8), not a check")
     print(f"wrote {args.out}/long_term.csv, return_values.csv, long_term_cells.csv"
           + ("" if args.no_figures else ", long_term.png, long_term_contributions.png"))
-
-
-def _print_screen(args, cells, shares, chosen, rows, fraction, values) -> None:
-    from .screen import SCREEN_FILE
-    hours = len(rows) * args.screen_seeds * args.screen_duration / 3600
-    carried = ", ".join(f"{100 * float(np.sum(s[chosen])):.1f} % at the {v[0]} value"
-                        for s, v in zip(shares, values))
-    print(f"screen {fraction:g}: {len(chosen)} of {len(cells)} cells carry {carried} of "
-          f"the spectral exceedance ({len(rows) * args.screen_seeds} records, {hours:.3g} h "
-          f"of sea); wrote {args.out}/{SCREEN_FILE}")
-    if not args.sea_states:
-        from .screen import command
-        print(f"run them: {command(args)} --out {args.out}/sea_states [--froude-krylov "
-              f"nonlinear] [--slamming] [--fmus native]; then this command again with "
-              f"--sea-states {args.out}/sea_states")
 
 
 def cmd_fatigue(args) -> int:

@@ -44,7 +44,7 @@ def screen_fraction(args):
             raise ValueError(f"{' and '.join(given)}: only with --screen F (the screen's "
                              f"sea states)")
         return None
-    from ..studies.sea_states import MAX_SEEDS
+    from ..loads.records import MAX_SEEDS
     args.screen_duration = 10800.0 if args.screen_duration is None else args.screen_duration
     args.screen_seeds = 1 if args.screen_seeds is None else args.screen_seeds
     if args.screen_seeds > MAX_SEEDS:
@@ -53,7 +53,7 @@ def screen_fraction(args):
     return screening.check_fraction(args.screen)
 
 
-def command(args, what: str = "sea-states") -> str:
+def command(args) -> str:
     """The ``sea-states`` command of the screen file for this long term's ship."""
     ship = "" if args.case is None else f" --case {args.case}"
     return (f"hydroelastic sea-states{ship} --scatter {Path(args.out) / SCREEN_FILE} "
@@ -182,10 +182,10 @@ def write_screen(args, out: Path, case, cells, shares, fraction: float) -> tuple
     return chosen, rows
 
 
-def _matching(folder, fits, case, structure, cells, chosen, rows, hint) -> dict:
+def _matching(folder, fits, case, cells, chosen, rows, hint) -> dict:
     """{cell index: fit} of the screened cells' records in the folder; a ValueError names
-    the first screened cell without its record, or a record of another sea state, ship
-    or structure."""
+    the first screened cell without its record, or a record of another sea state or
+    ship (the structure of every record: ``check_sea_states_folder``, before any work)."""
     from ..loads.speeds import cell_case
     from ..studies.runs import with_froude_krylov
     shown = f"--sea-states {str(folder)!r}"
@@ -215,10 +215,6 @@ def _matching(folder, fits, case, structure, cells, chosen, rows, hint) -> dict:
                              f"record(s) of {rec.get('duration_s')} s, the screen asks "
                              f"{r['n_seeds']} of {r['duration_s']:g} s; give the --screen-"
                              f"duration and --screen-seeds of the screen that was run")
-        if rec.get("structure", structure) != structure:
-            raise ValueError(f"{shown}: sea state {r['name']!r} was run with --structure "
-                             f"{rec.get('structure')}, this long term is --structure "
-                             f"{structure}")
         sailed = cell_case(case, cells[int(i)])
         ships = {cell_case(with_froude_krylov(case, fk), cells[int(i)]).key()
                  for fk in ("linear", "nonlinear")} | {sailed.key()}
@@ -238,8 +234,8 @@ def screened_long_term(args, case, out: Path, cells, p, nu, m0, values, chosen, 
     from ..loads import screening
     folder = Path(args.sea_states)
     x = case.x_sections[j]
-    td = _matching(folder, time_domain_fits(folder, q, x), case, args.structure, cells,
-                   chosen, rows, command(args))
+    td = _matching(folder, time_domain_fits(folder, q, x), case, cells, chosen, rows,
+                   command(args))
     lts = screening.screened_long_term(p, nu, m0, td)
     res, worst = [], 0.0
     for lab, pr, _, spectral in values:
@@ -268,3 +264,17 @@ def screened_long_term(args, case, out: Path, cells, p, nu, m0, values, chosen, 
                     fraction, 100 * worst, 100 * (1 - fraction), peaks or "few",
                     min(r["probability_per_cycle"] for r in res))
     return res
+
+
+def print_screen(args, cells, shares, chosen, rows, fraction, values) -> None:
+    """The screen's lines of ``long-term``'s output (the CLI prints)."""
+    hours = len(rows) * args.screen_seeds * args.screen_duration / 3600
+    carried = ", ".join(f"{100 * float(np.sum(s[chosen])):.1f} % at the {v[0]} value"
+                        for s, v in zip(shares, values))
+    print(f"screen {fraction:g}: {len(chosen)} of {len(cells)} cells carry {carried} of "
+          f"the spectral exceedance ({len(rows) * args.screen_seeds} records, {hours:.3g} h "
+          f"of sea); wrote {args.out}/{SCREEN_FILE}")
+    if not args.sea_states:
+        print(f"run them: {command(args)} --out {args.out}/sea_states [--froude-krylov "
+              f"nonlinear] [--slamming] [--fmus native]; then this command again with "
+              f"--sea-states {args.out}/sea_states")

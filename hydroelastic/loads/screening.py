@@ -29,21 +29,19 @@ from __future__ import annotations
 import csv
 import logging
 import math
-import re
 
 import numpy as np
 
 from orchestrator.files import atomic_path
 
 from .long_term import LongTerm, rayleigh_survival, weibull_survival
+from .records import MAX_NAME, NAME_PATTERN, check_names, expand_seeds
 
 LOG = logging.getLogger(__name__)
 
 #: the columns of the sea-states file the screen writes (``sea-states --scatter``)
 SEA_STATE_COLUMNS = ("name", "Hs", "Tp", "gamma", "spectrum", "heading_deg", "speed_kn",
                      "duration_s", "seed", "n_seeds", "occurrences")
-#: a sea-state name the ``sea-states`` files accept (its NAME_PATTERN, at most 100 chars)
-_NAME = re.compile(r"[^\W_][\w.+-]{0,99}")
 #: the margin over 1 - F of the spectral cells' share before the screen warns
 SHARE_MARGIN = 0.05
 
@@ -87,7 +85,7 @@ def choose_levels(shares, fraction: float) -> np.ndarray:
 def sea_state_name(cell, k: int) -> str:
     """The cell's name when it is a safe sea-state file stem, else ``cell<k>``."""
     name = str(cell.get("name", ""))
-    return name if _NAME.fullmatch(name) else f"cell{k:05d}"
+    return name if len(name) <= MAX_NAME and NAME_PATTERN.fullmatch(name) else f"cell{k:05d}"
 
 
 def sea_state_rows(cells, chosen, duration_s: float, n_seeds: int = 1,
@@ -98,7 +96,6 @@ def sea_state_rows(cells, chosen, duration_s: float, n_seeds: int = 1,
     diagram (1 + i n_seeds: the same records whatever the screen keeps, so a wider
     screen resumes the finished ones).  The cells' names, or ``cell<i>`` for all when
     one is not a sea-state name or two would be one file."""
-    from ..studies.sea_states import check_names, expand_seeds
     rows = []
     for i in (int(i) for i in chosen):
         c = cells[i]
