@@ -159,3 +159,19 @@ def test_screened_names_and_seeds_stay_those_of_the_cells():
     rows = screening.sea_state_rows(cells, [2, 1, 0], 3600.0, speed_kn=12.0)
     assert [r["name"] for r in rows] == ["cell00002", "cell00001", "cell00000"]
     assert {r["speed_kn"] for r in rows} == {12.0}             # the case's speed written
+
+
+def test_a_screened_cell_sea_states_would_refuse_is_refused_before_the_file(tmp_path, capsys):
+    """--partial-spectra integrates a Tp 7 s cell over paper_barge's database; sea-states
+    needs its wave components [0.5, 3] omega_p inside it: the screen says so in one line
+    and writes no file (the spectral tables of the run are kept)."""
+    d = tmp_path / "d.csv"
+    d.write_text("Hs,Tp,occurrences\n6.0,7.0,10\n1.0,10.0,10\n")
+    out = tmp_path / "lt"
+    assert main(["long-term", "--scatter", str(d), "--partial-spectra", "--screen", "0.9",
+                 "--out", str(out), "--no-figures", "--probability", "1e-4"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --screen: sea state 'c0001'") and "allowed Tp" in err
+    assert len(err.splitlines()) == 1
+    assert not (out / "screened_sea_states.csv").exists()
+    assert (out / "return_values.csv").exists()

@@ -200,7 +200,7 @@ def _cell_moments(args, case, cells, quantity, sections, transfers, journal, wf=
 def cmd_long_term(args) -> int:
     """Long-term exceedance of a section load over a scatter diagram; return values."""
     from ..case import resolve
-    from ..loads import figures, long_term, report
+    from ..loads import figures, long_term, report, screening
     from ..studies.journal import Journal
     from . import screen as screen_cli
     from .common import with_froude_number
@@ -250,9 +250,11 @@ def cmd_long_term(args) -> int:
         shares[0] = share
         for k, v in enumerate(values[1:], 1):
             shares[k, keep] = lt.contributions(v[3])
-        chosen, rows = screen_cli.write_screen(args, out, case, cells, shares, screen)
+        chosen = screening.choose_levels(shares, screen)
     _write_long_term(out, case, cells, m0, nu, frac, p, share, values, x_grid, Q, anchor,
                      q, j, report, chosen)
+    if screen is not None:          # after the spectral tables: a refusal keeps them
+        rows = screen_cli.write_screen(args, out, case, cells, chosen)
     marks = [(lab, pr, v) for lab, pr, _, v in values]
     anchors = [] if anchor is None else [("UR S11 hog", anchor["hog"]),
                                          ("UR S11 sag", anchor["sag"])]

@@ -167,19 +167,42 @@ def time_domain_long_term(folder, case, q, j, levels, report, out, at_sea) -> li
     return res
 
 
-def write_screen(args, out: Path, case, cells, shares, fraction: float) -> tuple:
-    """The screened cells (indices, largest contribution first; ``shares``: the cells'
-    contributions at each design level) and their ``sea-states`` rows, written to
-    ``OUT/screened_sea_states.csv`` (each cell's speed in it: the file runs as it is)."""
+def write_screen(args, out: Path, case, cells, chosen) -> list:
+    """The ``sea-states`` rows of the screened cells (``chosen``:
+    :func:`hydroelastic.loads.screening.choose_levels`), checked as sea-states checks
+    them and written to ``OUT/screened_sea_states.csv`` (each cell's speed in it: the
+    file runs as it is)."""
     from ..loads import screening
     from ..operation import KNOT
-    chosen = screening.choose_levels(shares, fraction)
     U = float(case.forward_speed)
     rows = screening.sea_state_rows(cells, chosen, args.screen_duration, args.screen_seeds,
                                     speed_kn=U / KNOT if U > 0 else None)
     _check_durations(rows, case)
+    _check_runnable(rows, case, args.structure)
     screening.write_sea_states(out / SCREEN_FILE, rows)
-    return chosen, rows
+    return rows
+
+
+def _check_runnable(rows, case, structure) -> None:
+    """The screened sea states are what ``sea-states`` runs: each speed's group checked
+    against its database (:func:`hydroelastic.studies.sea_states.check_states`: the wave
+    components [0.5, 3] omega_p inside it, stricter than the long term's 99 % of the
+    energy), before the file is written; a ValueError names the first it would refuse."""
+    from ..case import basis_of
+    from ..hydrodynamics.database import load_database
+    from ..loads.speeds import cell_case
+    from ..studies.sea_states import check_states
+    groups = {}
+    for r in rows:
+        sailed = cell_case(case, r)
+        groups.setdefault(sailed.key(), (sailed, []))[1].append(dict(r, row=f"cell {r['name']}"))
+    for sailed, mine in groups.values():
+        try:
+            check_states(sailed, mine, load_database(sailed, basis_of(structure),
+                                                     progress=False))
+        except ValueError as err:
+            raise ValueError(f"--screen: {err}; the screen keeps the cells that make the "
+                             f"value, so this one must run: a database that covers it") from None
 
 
 def _matching(folder, fits, case, cells, chosen, rows, hint) -> dict:
