@@ -21,7 +21,6 @@ from ..frequency_domain import response
 from ..operation import steps_per_period
 from ..results import deflection_points, run_dataset, section_tag, write_run
 from ..schemes import scheme as named_scheme, scheme_name
-from ..structure import wet_structure
 from .checks import check_interpolation, check_run
 from .prepare import prepare
 from orchestrator.fit import steady_amplitude, steady_amplitudes as _steady_columns
@@ -466,8 +465,7 @@ def wave_run(case, structure: str, lambda_over_L: float, *, dt=None, periods=PER
                  lambda_over_L, short)
         return run
     amplitudes, phases, settled = steady_amplitudes(ds, case, p.basis, omega, xw)
-    fd = response(case, structure, p.database, [omega], cubic_excitation=True,
-                  structure_model=wet_structure(case, structure, p.database))
+    fd = response(case, structure, p.database, [omega], cubic_excitation=True)
     check_interpolation(case, fd, p.database)
     reference, reference_phases = reference_amplitudes(fd, case, p.basis, x_deflection=xw)
     run = WaveRun(case.name, structure, lambda_over_L, omega, h, ds, xs,
